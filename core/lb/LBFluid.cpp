@@ -1,0 +1,541 @@
+#include "lb/LBFluid.hpp"
+
+#include "shapes/Shape.hpp"
+#include "utils/errors.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+namespace cellflow::lb {
+
+using d3q19::c;
+using d3q19::opposite;
+using d3q19::Q;
+using d3q19::w;
+
+namespace {
+
+/// ESPResSo rejects boundary velocities above this (lattice units).
+constexpr double max_wall_velocity_lu = 0.2;
+
+int box_nodes(double box, double agrid, char const *axis) {
+  double const ratio = box / agrid;
+  long const n = std::lround(ratio);
+  std::ostringstream allowed;
+  allowed << "an integer multiple of agrid = " << agrid << " along " << axis;
+  require(std::isfinite(box) && box > 0. && n >= 1 && std::abs(ratio - n) < 1e-9 * ratio,
+          "LBFluid", "box_l", allowed.str().c_str(), box);
+  return static_cast<int>(n);
+}
+
+int fold(int i, int n) {
+  i %= n;
+  return i < 0 ? i + n : i;
+}
+
+Populations equilibrium(double rho, Vector3d const &j) {
+  // second-order equilibrium w_i [rho + 3 c.j + 9/2 (c.j)^2/rho - 3/2 j^2/rho]
+  Populations f{};
+  double const j2 = j.squaredNorm();
+  for (int i = 0; i < Q; ++i) {
+    double const cj = c[i][0] * j[0] + c[i][1] * j[1] + c[i][2] * j[2];
+    f[i] = w[i] * (rho + 3. * cj + 4.5 * cj * cj / rho - 1.5 * j2 / rho);
+  }
+  return f;
+}
+
+} // namespace
+
+LBFluid::LBFluid(LBParameters const &params, Vector3d const &box_l) : m_params(params) {
+  Vector3i const n(box_nodes(box_l[0], params.agrid, "x"), box_nodes(box_l[1], params.agrid, "y"),
+                   box_nodes(box_l[2], params.agrid, "z"));
+  m_block = LatticeBlock(n, Vector3i::Zero());
+  for (int i = 0; i < Q; ++i)
+    m_shift[i] = m_block.shift(c[i][0], c[i][1], c[i][2]);
+  // each direction array starts on a cache line
+  std::ptrdiff_t const stride = (m_block.size + 7) / 8 * 8;
+  m_block.size = stride;
+  for (auto &p : m_pop)
+    p.assign(static_cast<std::size_t>(Q * stride), 0.);
+  m_force.assign(static_cast<std::size_t>(3 * stride), 0.);
+  m_fluid.assign(static_cast<std::size_t>(stride), 1);
+  m_boundary.assign(static_cast<std::size_t>(stride), -1);
+  m_gamma_shear = params.gamma_shear();
+  m_gamma_bulk = params.gamma_bulk();
+  m_rho0_lu = params.density_lu();
+  set_ext_force_density(params.ext_force_density);
+}
+
+void LBFluid::set_ext_force_density(Vector3d const &f) {
+  require(f.allFinite(), "LBFluid", "ext_force_density", "finite", f.transpose());
+  m_params.ext_force_density = f;
+  m_ext_force_lu = f * m_params.force_density_to_lu();
+}
+
+std::ptrdiff_t LBFluid::local_index(Vector3i const &node) const {
+  Vector3i const &n = m_block.n;
+  Vector3i const folded(fold(node[0] - m_block.offset[0], n[0]),
+                        fold(node[1] - m_block.offset[1], n[1]),
+                        fold(node[2] - m_block.offset[2], n[2]));
+  return m_block.interior_index(folded);
+}
+
+Vector3d LBFluid::node_position(Vector3i const &node) const {
+  return (node.cast<double>().array() + 0.5).matrix() * m_params.agrid;
+}
+
+// ---------------------------------------------------------------------------
+// The kernel
+// ---------------------------------------------------------------------------
+
+template <bool ForceField> void LBFluid::stream_collide() {
+  double const *__restrict src = pop(m_current);
+  double *__restrict dst = pop(1 - m_current);
+  std::ptrdiff_t const stride = m_block.size;
+  int const nx = m_block.n[0], ny = m_block.n[1], nz = m_block.n[2];
+  double const gs = m_gamma_shear, gb = m_gamma_bulk;
+  double const as = 1. + gs, dg3 = (gb - gs) / 3.;
+  double const rho0 = m_rho0_lu;
+  double const ex = m_ext_force_lu[0], ey = m_ext_force_lu[1], ez = m_ext_force_lu[2];
+  double const vmax2 = m_params.max_lattice_velocity * m_params.max_lattice_velocity;
+  double *__restrict force = m_force.data();
+  std::uint8_t const *__restrict fluid = m_fluid.data();
+  constexpr double w0 = 1. / 3., w1 = 1. / 18., w2 = 1. / 36.;
+  int unstable = 0;
+
+#pragma omp parallel for collapse(2) schedule(static) reduction(| : unstable)
+  for (int z = 1; z <= nz; ++z) {
+    for (int y = 1; y <= ny; ++y) {
+      std::ptrdiff_t const row = m_block.index(1, y, z);
+      double const *__restrict s[Q];
+      double *__restrict d[Q];
+      for (int i = 0; i < Q; ++i) {
+        s[i] = src + i * stride + row - m_shift[i];
+        d[i] = dst + i * stride + row;
+      }
+      double *__restrict fx = force + row;
+      double *__restrict fy = force + stride + row;
+      double *__restrict fz = force + 2 * stride + row;
+      std::uint8_t const *__restrict fl = fluid + row;
+      int bad = 0;
+#pragma omp simd reduction(| : bad)
+      for (int x = 0; x < nx; ++x) {
+        double const n0 = s[0][x], n1 = s[1][x], n2 = s[2][x], n3 = s[3][x], n4 = s[4][x],
+                     n5 = s[5][x], n6 = s[6][x], n7 = s[7][x], n8 = s[8][x], n9 = s[9][x],
+                     n10 = s[10][x], n11 = s[11][x], n12 = s[12][x], n13 = s[13][x],
+                     n14 = s[14][x], n15 = s[15][x], n16 = s[16][x], n17 = s[17][x],
+                     n18 = s[18][x];
+        // moments of the deviations n_i - w_i rho_0
+        double const rho_dev = n0 + n1 + n2 + n3 + n4 + n5 + n6 + n7 + n8 + n9 + n10 + n11 +
+                               n12 + n13 + n14 + n15 + n16 + n17 + n18;
+        double const jx = (n1 - n2) + (n7 - n8) + (n9 - n10) + (n11 - n12) + (n13 - n14);
+        double const jy = (n3 - n4) + (n7 - n8) - (n9 - n10) + (n15 - n16) + (n17 - n18);
+        double const jz = (n5 - n6) + (n11 - n12) - (n13 - n14) + (n15 - n16) - (n17 - n18);
+        double const pxx = n1 + n2 + n7 + n8 + n9 + n10 + n11 + n12 + n13 + n14;
+        double const pyy = n3 + n4 + n7 + n8 + n9 + n10 + n15 + n16 + n17 + n18;
+        double const pzz = n5 + n6 + n11 + n12 + n13 + n14 + n15 + n16 + n17 + n18;
+        double const pxy = (n7 + n8) - (n9 + n10);
+        double const pxz = (n11 + n12) - (n13 + n14);
+        double const pyz = (n15 + n16) - (n17 + n18);
+
+        double Fx = ex, Fy = ey, Fz = ez;
+        if constexpr (ForceField) {
+          Fx += fx[x];
+          Fy += fy[x];
+          Fz += fz[x];
+          fx[x] = 0.;
+          fy[x] = 0.;
+          fz[x] = 0.;
+        }
+        double const rho = rho0 + rho_dev;
+        double const inv_rho = 1. / rho;
+        double const jhx = jx + 0.5 * Fx, jhy = jy + 0.5 * Fy, jhz = jz + 0.5 * Fz;
+        double const ux = jhx * inv_rho, uy = jhy * inv_rho, uz = jhz * inv_rho;
+        // non-equilibrium stress Pi - Pi_eq (Pi_eq = rho/3 I + rho u u)
+        double const rd3 = rho_dev * (1. / 3.);
+        double const qxx = pxx - rd3 - jhx * ux, qyy = pyy - rd3 - jhy * uy,
+                     qzz = pzz - rd3 - jhz * uz;
+        double const qxy = pxy - jhx * uy, qxz = pxz - jhx * uz, qyz = pyz - jhy * uz;
+        double const uf = ux * Fx + uy * Fy + uz * Fz;
+        double const shift = dg3 * (qxx + qyy + qzz + uf);
+        // post-collision stress minus rho/3 I, forcing included
+        double const sxx = jhx * ux + gs * qxx + as * ux * Fx + shift;
+        double const syy = jhy * uy + gs * qyy + as * uy * Fy + shift;
+        double const szz = jhz * uz + gs * qzz + as * uz * Fz + shift;
+        double const sxy = jhx * uy + gs * qxy + 0.5 * as * (ux * Fy + uy * Fx);
+        double const sxz = jhx * uz + gs * qxz + 0.5 * as * (ux * Fz + uz * Fx);
+        double const syz = jhy * uz + gs * qyz + 0.5 * as * (uy * Fz + uz * Fy);
+        double const jpx = jx + Fx, jpy = jy + Fy, jpz = jz + Fz;
+        double const a = rho_dev - 1.5 * (sxx + syy + szz);
+        bool const is_fluid = fl[x] != 0;
+        double const u2 = ux * ux + uy * uy + uz * uz;
+        bad |= static_cast<int>(is_fluid && !(u2 <= vmax2 && rho > 0.));
+
+        double const e1 = w1 * (a + 4.5 * sxx), o1 = (3. * w1) * jpx;
+        double const e3 = w1 * (a + 4.5 * syy), o3 = (3. * w1) * jpy;
+        double const e5 = w1 * (a + 4.5 * szz), o5 = (3. * w1) * jpz;
+        double const e7 = w2 * (a + 4.5 * (sxx + syy + 2. * sxy)), o7 = (3. * w2) * (jpx + jpy);
+        double const e9 = w2 * (a + 4.5 * (sxx + syy - 2. * sxy)), o9 = (3. * w2) * (jpx - jpy);
+        double const e11 = w2 * (a + 4.5 * (sxx + szz + 2. * sxz)), o11 = (3. * w2) * (jpx + jpz);
+        double const e13 = w2 * (a + 4.5 * (sxx + szz - 2. * sxz)), o13 = (3. * w2) * (jpx - jpz);
+        double const e15 = w2 * (a + 4.5 * (syy + szz + 2. * syz)), o15 = (3. * w2) * (jpy + jpz);
+        double const e17 = w2 * (a + 4.5 * (syy + szz - 2. * syz)), o17 = (3. * w2) * (jpy - jpz);
+        // solid nodes are kept at rest; their slots that matter are rewritten by the links
+        d[0][x] = is_fluid ? w0 * a : 0.;
+        d[1][x] = is_fluid ? e1 + o1 : 0.;
+        d[2][x] = is_fluid ? e1 - o1 : 0.;
+        d[3][x] = is_fluid ? e3 + o3 : 0.;
+        d[4][x] = is_fluid ? e3 - o3 : 0.;
+        d[5][x] = is_fluid ? e5 + o5 : 0.;
+        d[6][x] = is_fluid ? e5 - o5 : 0.;
+        d[7][x] = is_fluid ? e7 + o7 : 0.;
+        d[8][x] = is_fluid ? e7 - o7 : 0.;
+        d[9][x] = is_fluid ? e9 + o9 : 0.;
+        d[10][x] = is_fluid ? e9 - o9 : 0.;
+        d[11][x] = is_fluid ? e11 + o11 : 0.;
+        d[12][x] = is_fluid ? e11 - o11 : 0.;
+        d[13][x] = is_fluid ? e13 + o13 : 0.;
+        d[14][x] = is_fluid ? e13 - o13 : 0.;
+        d[15][x] = is_fluid ? e15 + o15 : 0.;
+        d[16][x] = is_fluid ? e15 - o15 : 0.;
+        d[17][x] = is_fluid ? e17 + o17 : 0.;
+        d[18][x] = is_fluid ? e17 - o17 : 0.;
+      }
+      unstable |= bad;
+    }
+  }
+  m_current = 1 - m_current;
+  if (unstable)
+    check_stability();
+}
+
+void LBFluid::step() {
+  if (m_force_active)
+    stream_collide<true>();
+  else
+    stream_collide<false>();
+  m_force_active = false;
+  halo_exchange(pop(m_current));
+  apply_boundary_links();
+  ++m_steps;
+}
+
+void LBFluid::run(long long n) {
+  require(n >= 0, "LBFluid.run", "steps", ">= 0", n);
+  for (long long i = 0; i < n; ++i)
+    step();
+}
+
+void LBFluid::check_stability() const {
+  // Called only when the kernel flagged a node: find the first one for the message.
+  Vector3i const &n = m_block.n;
+  for (int z = 0; z < n[2]; ++z)
+    for (int y = 0; y < n[1]; ++y)
+      for (int x = 0; x < n[0]; ++x) {
+        Vector3i const node = Vector3i(x, y, z) + m_block.offset;
+        std::ptrdiff_t const idx = local_index(node);
+        if (!m_fluid[idx])
+          continue;
+        // the values written by this step are the post-collision ones; their
+        // moments give the density and the velocity after the step
+        double rho = m_rho0_lu;
+        Vector3d j = Vector3d::Zero();
+        for (int i = 0; i < Q; ++i) {
+          double const v = m_pop[m_current][i * m_block.size + idx];
+          rho += v;
+          j += v * Vector3d(c[i][0], c[i][1], c[i][2]);
+        }
+        double const u = j.norm() / rho;
+        if (!(u <= m_params.max_lattice_velocity && rho > 0.)) {
+          std::ostringstream msg;
+          msg << "LBFluid: the fluid became unstable at LB step " << m_steps + 1 << ", node ("
+              << node[0] << ", " << node[1] << ", " << node[2] << "): density " << rho
+              << " (lattice units), speed " << u << " lattice units (limit max_lattice_velocity = "
+              << m_params.max_lattice_velocity
+              << "). Reduce the forcing or the wall velocity, or refine tau.";
+          throw SimulationError(msg.str());
+        }
+      }
+  throw SimulationError("LBFluid: the fluid became unstable at LB step " +
+                        std::to_string(m_steps + 1));
+}
+
+// ---------------------------------------------------------------------------
+// Halo exchange and boundaries
+// ---------------------------------------------------------------------------
+
+void LBFluid::halo_exchange(double *p) {
+  // Periodic images into the ghost layer, axis by axis; later axes copy whole
+  // padded rows so that edges and corners are filled as well. Only the
+  // directions that an interior node pulls from a ghost are copied.
+  LatticeBlock const &b = m_block;
+  int const px = b.padded[0], py = b.padded[1], pz = b.padded[2];
+  Vector3i const &n = b.n;
+  for (int i = 1; i < Q; ++i) {
+    double *pi = p + i * b.size;
+    if (c[i][0] != 0) {
+      // ghost x = 0 is pulled along c_x = +1 and holds x = n; ghost n+1 the other way
+      int const ghost = c[i][0] > 0 ? 0 : n[0] + 1;
+      int const image = c[i][0] > 0 ? n[0] : 1;
+      for (int z = 1; z <= n[2]; ++z)
+        for (int y = 1; y <= n[1]; ++y)
+          pi[b.index(ghost, y, z)] = pi[b.index(image, y, z)];
+    }
+    if (c[i][1] != 0) {
+      int const ghost = c[i][1] > 0 ? 0 : n[1] + 1;
+      int const image = c[i][1] > 0 ? n[1] : 1;
+      for (int z = 1; z <= n[2]; ++z)
+        std::copy_n(pi + b.index(0, image, z), px, pi + b.index(0, ghost, z));
+    }
+    if (c[i][2] != 0) {
+      int const ghost = c[i][2] > 0 ? 0 : n[2] + 1;
+      int const image = c[i][2] > 0 ? n[2] : 1;
+      std::copy_n(pi + b.index(0, 0, image), static_cast<std::ptrdiff_t>(px) * py,
+                  pi + b.index(0, 0, ghost));
+    }
+  }
+  (void)pz;
+}
+
+void LBFluid::apply_boundary_links() {
+  if (m_links.empty())
+    return;
+  for (auto &bnd : m_boundaries)
+    bnd.force.setZero();
+  double *p = pop(m_current);
+  std::ptrdiff_t const stride = m_block.size;
+  std::vector<Vector3d> momentum(m_boundaries.size(), Vector3d::Zero());
+  for (auto const &link : m_links) {
+    int const i = link.dir, ib = opposite[i];
+    double const outgoing = p[ib * stride + link.fluid];
+    double const reflected = outgoing + link.wall_term;
+    p[i * stride + link.source] = reflected;
+    // momentum handed to the wall: c_ib (n_ib + n_i) with full populations
+    double const full = outgoing + reflected + 2. * w[i] * m_rho0_lu;
+    momentum[link.boundary] -= full * Vector3d(c[i][0], c[i][1], c[i][2]);
+  }
+  double const to_force = m_params.agrid / (m_params.tau * m_params.tau);
+  for (std::size_t b = 0; b < m_boundaries.size(); ++b)
+    m_boundaries[b].force = momentum[b] * to_force;
+}
+
+int LBFluid::add_boundary(std::shared_ptr<shapes::Shape const> shape, Vector3d const &velocity) {
+  if (!shape)
+    throw std::invalid_argument("LBBoundary: 'shape' must be a shape (got None)");
+  require(velocity.allFinite(), "LBBoundary", "velocity", "finite", velocity.transpose());
+  double const v_lu = velocity.norm() * m_params.velocity_to_lu();
+  std::ostringstream allowed;
+  allowed << "at most 0.2 agrid/tau = " << max_wall_velocity_lu / m_params.velocity_to_lu()
+          << " in magnitude";
+  require(v_lu <= max_wall_velocity_lu, "LBBoundary", "velocity", allowed.str().c_str(),
+          velocity.transpose());
+  require(m_boundaries.size() < 32000, "LBFluid", "boundaries", "fewer than 32000",
+          m_boundaries.size());
+  m_boundaries.push_back({std::move(shape), velocity, Vector3d::Zero()});
+  rebuild_boundaries();
+  return static_cast<int>(m_boundaries.size()) - 1;
+}
+
+void LBFluid::clear_boundaries() {
+  m_boundaries.clear();
+  rebuild_boundaries();
+}
+
+void LBFluid::rebuild_boundaries() {
+  Vector3i const &n = m_block.n;
+  std::fill(m_fluid.begin(), m_fluid.end(), 1);
+  std::fill(m_boundary.begin(), m_boundary.end(), -1);
+  for (int z = 0; z < n[2]; ++z)
+    for (int y = 0; y < n[1]; ++y)
+      for (int x = 0; x < n[0]; ++x) {
+        Vector3i const node = Vector3i(x, y, z) + m_block.offset;
+        Vector3d const pos = node_position(node);
+        std::ptrdiff_t const idx = m_block.interior_index({x, y, z});
+        for (std::size_t b = 0; b < m_boundaries.size(); ++b)
+          if (m_boundaries[b].shape->is_inside(pos)) {
+            m_fluid[idx] = 0;
+            m_boundary[idx] = static_cast<std::int16_t>(b);
+            break;
+          }
+      }
+  // a solid node is at rest: zero deviation in both buffers
+  for (auto &buffer : m_pop)
+    for (std::ptrdiff_t idx = 0; idx < m_block.size; ++idx)
+      if (!m_fluid[idx])
+        for (int i = 0; i < Q; ++i)
+          buffer[i * m_block.size + idx] = 0.;
+  m_links.clear();
+  double const to_lu = m_params.velocity_to_lu();
+  for (int z = 0; z < n[2]; ++z)
+    for (int y = 0; y < n[1]; ++y)
+      for (int x = 0; x < n[0]; ++x) {
+        Vector3i const node = Vector3i(x, y, z) + m_block.offset;
+        std::ptrdiff_t const idx = m_block.interior_index({x, y, z});
+        if (!m_fluid[idx])
+          continue;
+        for (int i = 1; i < Q; ++i) {
+          Vector3i const from = node - Vector3i(c[i][0], c[i][1], c[i][2]);
+          std::ptrdiff_t const from_idx = local_index(from);
+          if (m_fluid[from_idx])
+            continue;
+          int const b = m_boundary[from_idx];
+          Vector3d const uw = m_boundaries[b].velocity * to_lu;
+          double const cu = c[i][0] * uw[0] + c[i][1] * uw[1] + c[i][2] * uw[2];
+          m_links.push_back({idx - m_shift[i], idx, i, b, 6. * w[i] * m_rho0_lu * cu});
+        }
+      }
+  halo_exchange(pop(m_current));
+  apply_boundary_links();
+}
+
+// ---------------------------------------------------------------------------
+// Node access
+// ---------------------------------------------------------------------------
+
+Populations LBFluid::gather(std::ptrdiff_t idx) const {
+  Populations n{};
+  double const *p = pop(m_current);
+  for (int i = 0; i < Q; ++i)
+    n[i] = p[i * m_block.size + idx - m_shift[i]];
+  return n;
+}
+
+Vector3d LBFluid::node_force_lu(std::ptrdiff_t idx) const {
+  Vector3d f = m_ext_force_lu;
+  if (m_force_active)
+    for (int k = 0; k < 3; ++k)
+      f[k] += m_force[k * m_block.size + idx];
+  return f;
+}
+
+double LBFluid::node_density(Vector3i const &node) const {
+  std::ptrdiff_t const idx = local_index(node);
+  if (!m_fluid[idx])
+    return m_params.density;
+  double rho = m_rho0_lu;
+  for (double v : gather(idx))
+    rho += v;
+  double const a = m_params.agrid;
+  return rho / (a * a * a);
+}
+
+Vector3d LBFluid::node_velocity(Vector3i const &node) const {
+  std::ptrdiff_t const idx = local_index(node);
+  if (!m_fluid[idx])
+    return m_boundaries[m_boundary[idx]].velocity;
+  Populations const n = gather(idx);
+  double rho = m_rho0_lu;
+  Vector3d j = Vector3d::Zero();
+  for (int i = 0; i < Q; ++i) {
+    rho += n[i];
+    j += n[i] * Vector3d(c[i][0], c[i][1], c[i][2]);
+  }
+  return (j + 0.5 * node_force_lu(idx)) / rho / m_params.velocity_to_lu();
+}
+
+Populations LBFluid::node_populations(Vector3i const &node) const {
+  Populations n = gather(local_index(node));
+  double const a3 = std::pow(m_params.agrid, 3);
+  for (int i = 0; i < Q; ++i)
+    n[i] = (n[i] + w[i] * m_rho0_lu) / a3;
+  return n;
+}
+
+void LBFluid::set_node_populations(Vector3i const &node, Populations const &pop_in) {
+  double const a3 = std::pow(m_params.agrid, 3);
+  double rho = 0.;
+  for (int i = 0; i < Q; ++i) {
+    require(std::isfinite(pop_in[i]), "LBFluid", "population", "finite", pop_in[i]);
+    rho += pop_in[i];
+  }
+  require(rho > 0., "LBFluid", "population", "a set with positive sum (density)", rho);
+  std::ptrdiff_t const idx = local_index(node);
+  require(m_fluid[idx] != 0, "LBFluid", "node", "a fluid node (not a boundary node)",
+          node.transpose());
+  double *p = pop(m_current);
+  for (int i = 0; i < Q; ++i) {
+    // the value pulled by this node along c_i lives at its upstream neighbour;
+    // write the interior image so that the halo exchange propagates it
+    Vector3i const from = node - Vector3i(c[i][0], c[i][1], c[i][2]);
+    std::ptrdiff_t const from_idx = local_index(from);
+    if (!m_fluid[from_idx])
+      continue; // a bounce-back link: set by the boundary, not free
+    p[i * m_block.size + from_idx] = pop_in[i] * a3 - w[i] * m_rho0_lu;
+  }
+  halo_exchange(p);
+  apply_boundary_links();
+}
+
+void LBFluid::set_node_density_velocity(Vector3i const &node, double rho, Vector3d const &u) {
+  require(std::isfinite(rho) && rho > 0., "LBFluid", "density", "> 0", rho);
+  require(u.allFinite(), "LBFluid", "velocity", "finite", u.transpose());
+  double const u_lu = u.norm() * m_params.velocity_to_lu();
+  std::ostringstream allowed;
+  allowed << "below max_lattice_velocity*agrid/tau = "
+          << m_params.max_lattice_velocity / m_params.velocity_to_lu();
+  require(u_lu < m_params.max_lattice_velocity, "LBFluid", "velocity", allowed.str().c_str(),
+          u.norm());
+  double const a3 = std::pow(m_params.agrid, 3);
+  double const rho_lu = rho * a3;
+  // equilibrium for the half-step velocity: j = rho u - F/2
+  std::ptrdiff_t const idx = local_index(node);
+  Vector3d const j = rho_lu * u * m_params.velocity_to_lu() - 0.5 * node_force_lu(idx);
+  Populations f = equilibrium(rho_lu, j);
+  for (auto &v : f)
+    v /= a3;
+  set_node_populations(node, f);
+}
+
+bool LBFluid::node_is_boundary(Vector3i const &node) const {
+  return m_fluid[local_index(node)] == 0;
+}
+
+int LBFluid::node_boundary(Vector3i const &node) const { return m_boundary[local_index(node)]; }
+
+void LBFluid::add_node_force_density(Vector3i const &node, Vector3d const &f) {
+  std::ptrdiff_t const idx = local_index(node);
+  Vector3d const f_lu = f * m_params.force_density_to_lu();
+  for (int k = 0; k < 3; ++k)
+    m_force[k * m_block.size + idx] += f_lu[k];
+  m_force_active = true;
+}
+
+double LBFluid::total_mass() const {
+  Vector3i const &n = m_block.n;
+  double mass = 0.;
+  for (int z = 0; z < n[2]; ++z)
+    for (int y = 0; y < n[1]; ++y)
+      for (int x = 0; x < n[0]; ++x) {
+        std::ptrdiff_t const idx = m_block.interior_index({x, y, z});
+        if (!m_fluid[idx])
+          continue;
+        double rho = m_rho0_lu;
+        for (double v : gather(idx))
+          rho += v;
+        mass += rho;
+      }
+  return mass;
+}
+
+Vector3d LBFluid::total_momentum() const {
+  Vector3i const &n = m_block.n;
+  Vector3d p = Vector3d::Zero();
+  for (int z = 0; z < n[2]; ++z)
+    for (int y = 0; y < n[1]; ++y)
+      for (int x = 0; x < n[0]; ++x) {
+        std::ptrdiff_t const idx = m_block.interior_index({x, y, z});
+        if (!m_fluid[idx])
+          continue;
+        Populations const v = gather(idx);
+        for (int i = 0; i < Q; ++i)
+          p += v[i] * Vector3d(c[i][0], c[i][1], c[i][2]);
+        p += 0.5 * node_force_lu(idx);
+      }
+  return p * m_params.agrid / m_params.tau;
+}
+
+template void LBFluid::stream_collide<true>();
+template void LBFluid::stream_collide<false>();
+
+} // namespace cellflow::lb

@@ -1,0 +1,137 @@
+/// @file D3Q19 lattice-Boltzmann fluid: MRT collision in ESPResSo's mode basis.
+///
+/// Scheme (identical to ESPResSo 4.x CPU LB without thermalisation):
+///  - populations are stored as deviations n_i - w_i rho_0 (better round-off);
+///  - shear stress relaxes with gamma_shear = 1 - 2/(6 nu + 1), the bulk mode
+///    with gamma_bulk, the nine ghost modes are set to zero. With all ghost
+///    modes projected out, the post-collision populations depend on rho, j and
+///    the stress Pi only, so the collision is evaluated in moment form
+///    (n_i = w_i [rho + 3 c_i.j + 9/2 (Pi - rho/3 I):(c_i c_i - I/3)]), which is
+///    the same arithmetic as ESPResSo's mode transform without its 19x19 product;
+///  - body forces enter in mode space (Guo): j -> j + f and
+///    Pi -> Pi + (1+gamma_s)/2 (u f + f u)_traceless + (1+gamma_b)/3 (u.f) I,
+///    with u = (j + f/2)/rho; the equilibrium stress is built from j + f/2;
+///  - fluid velocity u = (sum n_i c_i + f/2)/rho (half-step correction);
+///  - half-way link bounce-back on boundary nodes, Ladd's term
+///    +2 w_i rho_0 (c_i.u_wall)/c_s^2 for moving walls.
+///
+/// Implementation: fused pull stream-collide between two grids in
+/// structure-of-arrays layout; the grid holds post-collision values, boundary
+/// links are written into the solid/ghost source slots after the halo exchange,
+/// so the kernel itself has no branch on the geometry.
+#pragma once
+
+#include "lb/D3Q19.hpp"
+#include "lb/LBParameters.hpp"
+#include "lb/LatticeBlock.hpp"
+#include "utils/Vector.hpp"
+#include "utils/aligned_vector.hpp"
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+namespace cellflow::shapes {
+class Shape;
+}
+
+namespace cellflow::lb {
+
+using Populations = std::array<double, d3q19::Q>;
+
+/// A shape whose nodes are solid for the fluid, optionally moving.
+struct LBBoundary {
+  std::shared_ptr<shapes::Shape const> shape;
+  Vector3d velocity = Vector3d::Zero(); ///< wall velocity (physical units)
+  Vector3d force = Vector3d::Zero();    ///< force of the fluid on it during the last step
+};
+
+class LBFluid {
+public:
+  /// @throws std::invalid_argument if box_l is not a positive multiple of agrid.
+  LBFluid(LBParameters const &params, Vector3d const &box_l);
+
+  LBParameters const &params() const { return m_params; }
+  Vector3i const &shape() const { return m_block.n; }
+  Vector3d box_l() const { return m_block.n.cast<double>() * m_params.agrid; }
+  long long steps() const { return m_steps; }
+
+  /// Advance the fluid by one LB time step tau.
+  /// @throws SimulationError (state kept) if a fluid node has NaN or exceeds
+  ///         max_lattice_velocity.
+  void step();
+  /// Advance by @p n steps (the time loop stays in C++).
+  void run(long long n);
+
+  // --- uniform force ---------------------------------------------------------
+  void set_ext_force_density(Vector3d const &f);
+
+  // --- node access (global node indices, folded periodically) ---------------
+  double node_density(Vector3i const &node) const;
+  /// Half-step corrected velocity (sum n c + F/2)/rho; the wall velocity on a boundary node.
+  Vector3d node_velocity(Vector3i const &node) const;
+  /// Pre-collision populations in density units (they sum to the density).
+  Populations node_populations(Vector3i const &node) const;
+  void set_node_populations(Vector3i const &node, Populations const &pop);
+  /// Sets the equilibrium populations of density @p rho and velocity @p u.
+  void set_node_density_velocity(Vector3i const &node, double rho, Vector3d const &u);
+  bool node_is_boundary(Vector3i const &node) const;
+  /// Index of the boundary owning the node, -1 for a fluid node.
+  int node_boundary(Vector3i const &node) const;
+
+  /// Adds a force density (physical units) that acts during the next step only
+  /// (used by particle coupling).
+  void add_node_force_density(Vector3i const &node, Vector3d const &f);
+
+  // --- boundaries -------------------------------------------------------------
+  /// @throws std::invalid_argument if the wall moves faster than 0.2 lattice units.
+  int add_boundary(std::shared_ptr<shapes::Shape const> shape, Vector3d const &velocity);
+  void clear_boundaries();
+  std::vector<LBBoundary> const &boundaries() const { return m_boundaries; }
+
+  // --- totals (physical units, fluid nodes only) ------------------------------
+  double total_mass() const;
+  /// Sum over fluid nodes of (sum n c + F/2) * agrid^3 (momentum).
+  Vector3d total_momentum() const;
+
+  /// Position of a node's centre, (i + 1/2) agrid.
+  Vector3d node_position(Vector3i const &node) const;
+
+private:
+  template <bool ForceField> void stream_collide();
+  void halo_exchange(double *pop);
+  void apply_boundary_links();
+  void rebuild_boundaries();
+  void check_stability() const;
+  std::ptrdiff_t local_index(Vector3i const &node) const;
+  Populations gather(std::ptrdiff_t idx) const;
+  Vector3d node_force_lu(std::ptrdiff_t idx) const;
+  double *pop(int buffer) { return m_pop[buffer].data(); }
+  double const *pop(int buffer) const { return m_pop[buffer].data(); }
+
+  struct Link {
+    std::ptrdiff_t source; ///< padded slot pulled by the fluid node (solid or ghost image)
+    std::ptrdiff_t fluid;  ///< padded index of the fluid node
+    int dir;               ///< direction pulled by the fluid node
+    int boundary;
+    double wall_term; ///< 6 w_i rho_0 c_i.u_wall (lattice units)
+  };
+
+  LBParameters m_params;
+  LatticeBlock m_block;
+  std::array<std::ptrdiff_t, d3q19::Q> m_shift{};
+  std::array<aligned_vector<double>, 2> m_pop; ///< [Q][padded size] each
+  int m_current = 0;                           ///< buffer with the current post-collision values
+  aligned_vector<double> m_force;              ///< [3][padded size] extra force, lattice units
+  bool m_force_active = false;
+  std::vector<std::uint8_t> m_fluid;    ///< 1 for fluid nodes (padded index)
+  std::vector<std::int16_t> m_boundary; ///< owning boundary per node, -1 for fluid
+  std::vector<LBBoundary> m_boundaries;
+  std::vector<Link> m_links;
+  Vector3d m_ext_force_lu = Vector3d::Zero();
+  double m_gamma_shear = 0., m_gamma_bulk = 0., m_rho0_lu = 0.;
+  long long m_steps = 0;
+};
+
+} // namespace cellflow::lb

@@ -1,0 +1,116 @@
+// Unit tests of the LB core: conservation laws, equilibrium, parameter checks.
+#include "lb/LBFluid.hpp"
+#include "shapes/Shape.hpp"
+#include "utils/errors.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+#include <stdexcept>
+
+using namespace cellflow;
+using namespace cellflow::lb;
+
+namespace {
+LBParameters params(Vector3d const &force = Vector3d::Zero()) {
+  return {1.0, 0.1, 1.025, 1.5, -1., force};
+}
+
+/// A perturbed fluid: random-ish velocities and densities on every node.
+void perturb(LBFluid &fluid) {
+  Vector3i const n = fluid.shape();
+  for (int x = 0; x < n[0]; ++x)
+    for (int y = 0; y < n[1]; ++y)
+      for (int z = 0; z < n[2]; ++z) {
+        double const phase = 0.7 * x + 1.3 * y + 2.1 * z;
+        fluid.set_node_density_velocity(
+            {x, y, z}, 1.025 * (1. + 0.01 * std::sin(phase)),
+            Vector3d(std::sin(phase), std::cos(2 * phase), std::sin(3 * phase + 1)) * 0.3);
+      }
+}
+} // namespace
+
+TEST(LBParameters, RejectsBadValuesNamingTheParameter) {
+  auto msg = [](auto fn) {
+    try {
+      fn();
+    } catch (std::invalid_argument const &e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(msg([] { LBParameters(1., -0.1, 1., 1., -1., Vector3d::Zero()); }).find("'tau'"),
+            std::string::npos);
+  EXPECT_NE(msg([] { LBParameters(0., 0.1, 1., 1., -1., Vector3d::Zero()); }).find("'agrid'"),
+            std::string::npos);
+  EXPECT_NE(msg([] { LBParameters(1., 0.1, 1., 0., -1., Vector3d::Zero()); })
+                .find("'kinematic_viscosity'"),
+            std::string::npos);
+  EXPECT_NE(msg([] { LBParameters(1., 0.1, -1., 1., -1., Vector3d::Zero()); }).find("'density'"),
+            std::string::npos);
+  EXPECT_NE(msg([] { LBFluid(params(), Vector3d(10.5, 10, 10)); }).find("'box_l'"),
+            std::string::npos);
+}
+
+TEST(LBParameters, RelaxationFactorsAsInEspresso) {
+  LBParameters const p = params();
+  double const nu = 1.5 * 0.1; // lattice units
+  EXPECT_DOUBLE_EQ(p.gamma_shear(), 1. - 2. / (6. * nu + 1.));
+  EXPECT_DOUBLE_EQ(p.gamma_bulk(), 0.);
+}
+
+TEST(LBFluid, RestStateStaysAtRest) {
+  LBFluid fluid(params(), Vector3d(6, 5, 4));
+  fluid.run(10);
+  EXPECT_NEAR(fluid.node_velocity({2, 3, 1}).norm(), 0., 1e-15);
+  EXPECT_NEAR(fluid.node_density({2, 3, 1}), 1.025, 1e-14);
+}
+
+TEST(LBFluid, EquilibriumRoundTrip) {
+  LBFluid fluid(params(), Vector3d(4, 4, 4));
+  Vector3d const u(0.1, -0.2, 0.3);
+  fluid.set_node_density_velocity({1, 2, 3}, 1.1, u);
+  EXPECT_NEAR((fluid.node_velocity({1, 2, 3}) - u).norm(), 0., 1e-14);
+  EXPECT_NEAR(fluid.node_density({1, 2, 3}), 1.1, 1e-14);
+  auto const pop = fluid.node_populations({1, 2, 3});
+  double sum = 0.;
+  for (double v : pop)
+    sum += v;
+  EXPECT_NEAR(sum, 1.1, 1e-14);
+}
+
+TEST(LBFluid, MassAndMomentumConservedToRoundOff) {
+  LBFluid fluid(params(), Vector3d(8, 6, 5));
+  perturb(fluid);
+  double const m0 = fluid.total_mass();
+  Vector3d const p0 = fluid.total_momentum();
+  fluid.run(50);
+  // round-off of ~1e-16 per node and step on sums of order 1 x 240 nodes
+  EXPECT_NEAR(fluid.total_mass(), m0, 1e-11 * m0);
+  EXPECT_NEAR((fluid.total_momentum() - p0).norm(), 0., 1e-11);
+}
+
+TEST(LBFluid, UniformForceAddsMomentumAtTheExactRate) {
+  Vector3d const g(1e-3, -2e-3, 5e-4); // force density
+  LBFluid fluid(params(g), Vector3d(6, 6, 6));
+  perturb(fluid);
+  Vector3d const p0 = fluid.total_momentum();
+  int const steps = 40;
+  fluid.run(steps);
+  double const volume = 216., tau = 0.1;
+  Vector3d const expected = p0 + g * volume * tau * steps;
+  EXPECT_NEAR((fluid.total_momentum() - expected).norm(), 0., 1e-11);
+}
+
+TEST(LBFluid, BoundaryNodesAndStabilityError) {
+  LBFluid fluid(params(), Vector3d(6, 6, 6));
+  fluid.add_boundary(std::make_shared<shapes::Wall>(Vector3d(0, 0, 1), 1.0), Vector3d::Zero());
+  EXPECT_TRUE(fluid.node_is_boundary({0, 0, 0}));
+  EXPECT_FALSE(fluid.node_is_boundary({0, 0, 1}));
+  EXPECT_THROW(fluid.add_boundary(std::make_shared<shapes::Wall>(Vector3d(0, 0, 1), 1.0),
+                                  Vector3d(3., 0, 0)), // 0.3 lattice units > 0.2
+               std::invalid_argument);
+  LBFluid fast(LBParameters(1.0, 0.1, 1.0, 1.5, -1., Vector3d(0.5, 0, 0)), Vector3d(4, 4, 4));
+  EXPECT_THROW(fast.run(1000), SimulationError);
+}

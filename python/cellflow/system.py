@@ -1,0 +1,104 @@
+"""The simulation system: box, time step, fluid and integrator."""
+
+import sys
+import time
+
+import numpy as np
+
+from . import _cellflow
+from ._params import parse, vector3, real, integer
+from .lb import LBFluid
+
+
+class System:
+    """A periodic simulation box.
+
+    Parameters
+    ----------
+    box_l : 3 floats
+        Box lengths (length units).
+    time_step : float
+        Integrator time step; an LB fluid steps every ``tau / time_step`` steps.
+    """
+
+    def __init__(self, **kwargs):
+        p = parse("System", kwargs, required=("box_l", "time_step"))
+        self._core = _cellflow.System(vector3("System", "box_l", p["box_l"]),
+                                      real("System", "time_step", p["time_step"]))
+        self._lb = None
+        self.integrator = Integrator(self)
+
+    @property
+    def box_l(self):
+        return np.array(self._core.box_l)
+
+    @property
+    def time_step(self):
+        return self._core.time_step
+
+    @time_step.setter
+    def time_step(self, value):
+        self._core.time_step = real("System", "time_step", value)
+
+    @property
+    def time(self):
+        """Simulated time."""
+        return self._core.time
+
+    @property
+    def lb(self):
+        """The LB fluid (an :class:`cellflow.lb.LBFluid`), or None."""
+        return self._lb
+
+    @lb.setter
+    def lb(self, fluid):
+        if fluid is None:
+            self._core.lb = None
+            if self._lb is not None:
+                self._lb._core = None
+            self._lb = None
+            return
+        if not isinstance(fluid, LBFluid):
+            raise ValueError(f"System: 'lb' must be a cellflow.lb.LBFluid (got {fluid!r})")
+        if fluid._core is not None:
+            raise ValueError("System: this LBFluid is attached to a system already")
+        core = fluid._attach(self._core.box_l)
+        self._core.lb = core  # validates tau against time_step
+        if self._lb is not None:
+            self._lb._core = None
+        fluid._core = core
+        self._lb = fluid
+
+
+class Integrator:
+    """Time integration; ``run(steps)`` advances the whole system."""
+
+    def __init__(self, system):
+        self._system = system
+
+    def run(self, steps, progress=False, chunk=None):
+        """Advance by ``steps`` time steps (the loop runs in C++).
+
+        With ``progress=True`` a line with the step count and the speed is
+        printed to stderr about every two seconds. Long runs are done in
+        chunks so that Ctrl-C stops them between two chunks.
+        """
+        steps = integer("Integrator.run", "steps", steps, minimum=0)
+        core = self._system._core
+        if chunk is None:
+            chunk = 1000
+        chunk = integer("Integrator.run", "chunk", chunk, minimum=1)
+        start = time.perf_counter()
+        last = start
+        done = 0
+        while done < steps:
+            n = min(chunk, steps - done)
+            core.integrate(n)
+            done += n
+            now = time.perf_counter()
+            if progress and (now - last > 2.0 or done == steps):
+                rate = done / (now - start)
+                eta = (steps - done) / rate if rate > 0 else float("inf")
+                print(f"  step {done}/{steps}  {rate:.0f} steps/s  eta {eta:.0f} s",
+                      file=sys.stderr, flush=True)
+                last = now

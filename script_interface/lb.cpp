@@ -1,0 +1,145 @@
+#include "bindings.hpp"
+
+#include "io/vtk.hpp"
+#include "lb/LBFluid.hpp"
+#include "shapes/Shape.hpp"
+
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/stl.h>
+
+#include <vector>
+
+namespace py = pybind11;
+
+namespace cellflow::bindings {
+
+namespace {
+
+using lb::LBFluid;
+using Indices = std::vector<int>;
+
+/// Calls fn(out_pointer, node) for every node of the product ix x iy x iz and
+/// returns the array of shape (len(ix), len(iy), len(iz), components).
+template <typename Fn>
+py::array_t<double> field(Indices const &ix, Indices const &iy, Indices const &iz,
+                          int components, Fn fn) {
+  std::vector<py::ssize_t> shape{static_cast<py::ssize_t>(ix.size()),
+                                 static_cast<py::ssize_t>(iy.size()),
+                                 static_cast<py::ssize_t>(iz.size())};
+  if (components > 1)
+    shape.push_back(components);
+  py::array_t<double> out(shape);
+  double *data = out.mutable_data();
+  for (int x : ix)
+    for (int y : iy)
+      for (int z : iz) {
+        fn(data, Vector3i(x, y, z));
+        data += components;
+      }
+  return out;
+}
+
+/// Iterates the same product over the rows of a (n, components) array.
+template <typename Fn>
+void set_field(Indices const &ix, Indices const &iy, Indices const &iz, int components,
+               py::array_t<double, py::array::c_style | py::array::forcecast> const &values,
+               char const *name, Fn fn) {
+  auto const count = static_cast<py::ssize_t>(ix.size() * iy.size() * iz.size());
+  if (values.size() != count * components)
+    throw std::invalid_argument(std::string("LBFluid: '") + name + "' must have " +
+                                std::to_string(count * components) + " values for the selected " +
+                                std::to_string(count) + " nodes (got " +
+                                std::to_string(values.size()) + ")");
+  double const *data = values.data();
+  for (int x : ix)
+    for (int y : iy)
+      for (int z : iz) {
+        fn(data, Vector3i(x, y, z));
+        data += components;
+      }
+}
+
+} // namespace
+
+void bind_lb(py::module_ &m) {
+  py::class_<lb::LBParameters>(m, "LBParameters")
+      .def(py::init<double, double, double, double, double, Vector3d const &, double>(),
+           py::arg("agrid"), py::arg("tau"), py::arg("density"), py::arg("kinematic_viscosity"),
+           py::arg("bulk_viscosity"), py::arg("ext_force_density"),
+           py::arg("max_lattice_velocity"))
+      .def_readonly("agrid", &lb::LBParameters::agrid)
+      .def_readonly("tau", &lb::LBParameters::tau)
+      .def_readonly("density", &lb::LBParameters::density)
+      .def_readonly("kinematic_viscosity", &lb::LBParameters::kinematic_viscosity)
+      .def_readonly("bulk_viscosity", &lb::LBParameters::bulk_viscosity)
+      .def_readonly("max_lattice_velocity", &lb::LBParameters::max_lattice_velocity)
+      .def_readonly("ext_force_density", &lb::LBParameters::ext_force_density)
+      .def_property_readonly("gamma_shear", &lb::LBParameters::gamma_shear)
+      .def_property_readonly("gamma_bulk", &lb::LBParameters::gamma_bulk)
+      .def_property_readonly("viscosity_lu", &lb::LBParameters::viscosity_lu);
+
+  py::class_<LBFluid, std::shared_ptr<LBFluid>>(m, "LBFluid")
+      .def(py::init<lb::LBParameters const &, Vector3d const &>(), py::arg("params"),
+           py::arg("box_l"))
+      .def_property_readonly("shape", &LBFluid::shape)
+      .def_property_readonly("steps", &LBFluid::steps)
+      .def_property_readonly("params", &LBFluid::params)
+      .def("run", &LBFluid::run, py::arg("steps"), py::call_guard<py::gil_scoped_release>())
+      .def("set_ext_force_density", &LBFluid::set_ext_force_density)
+      .def("ext_force_density", [](LBFluid const &f) { return f.params().ext_force_density; })
+      .def("velocity",
+           [](LBFluid const &f, Indices const &ix, Indices const &iy, Indices const &iz) {
+             return field(ix, iy, iz, 3, [&](double *out, Vector3i const &n) {
+               Vector3d const u = f.node_velocity(n);
+               out[0] = u[0], out[1] = u[1], out[2] = u[2];
+             });
+           })
+      .def("density",
+           [](LBFluid const &f, Indices const &ix, Indices const &iy, Indices const &iz) {
+             return field(ix, iy, iz, 1,
+                          [&](double *out, Vector3i const &n) { *out = f.node_density(n); });
+           })
+      .def("population",
+           [](LBFluid const &f, Indices const &ix, Indices const &iy, Indices const &iz) {
+             return field(ix, iy, iz, lb::d3q19::Q, [&](double *out, Vector3i const &n) {
+               auto const p = f.node_populations(n);
+               std::copy(p.begin(), p.end(), out);
+             });
+           })
+      .def("is_boundary",
+           [](LBFluid const &f, Indices const &ix, Indices const &iy, Indices const &iz) {
+             return field(ix, iy, iz, 1, [&](double *out, Vector3i const &n) {
+               *out = f.node_is_boundary(n) ? 1. : 0.;
+             });
+           })
+      .def("set_population",
+           [](LBFluid &f, Indices const &ix, Indices const &iy, Indices const &iz,
+              py::array_t<double, py::array::c_style | py::array::forcecast> const &v) {
+             set_field(ix, iy, iz, lb::d3q19::Q, v, "population",
+                       [&](double const *p, Vector3i const &n) {
+                         lb::Populations pop;
+                         std::copy(p, p + lb::d3q19::Q, pop.begin());
+                         f.set_node_populations(n, pop);
+                       });
+           })
+      .def("set_density_velocity",
+           [](LBFluid &f, Indices const &ix, Indices const &iy, Indices const &iz,
+              py::array_t<double, py::array::c_style | py::array::forcecast> const &rho_u) {
+             set_field(ix, iy, iz, 4, rho_u, "density/velocity",
+                       [&](double const *p, Vector3i const &n) {
+                         f.set_node_density_velocity(n, p[0], Vector3d(p[1], p[2], p[3]));
+                       });
+           })
+      .def("add_node_force_density", &LBFluid::add_node_force_density)
+      .def("add_boundary", &LBFluid::add_boundary, py::arg("shape"), py::arg("velocity"))
+      .def("clear_boundaries", &LBFluid::clear_boundaries)
+      .def("boundary_force", [](LBFluid const &f, int i) { return f.boundaries().at(i).force; })
+      .def("total_mass", &LBFluid::total_mass)
+      .def("total_momentum", &LBFluid::total_momentum)
+      .def("write_vtk", [](LBFluid const &f, std::string const &path) {
+        io::write_lb_vtk(f, path);
+      });
+}
+
+} // namespace cellflow::bindings

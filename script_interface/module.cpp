@@ -1,0 +1,28 @@
+// The compiled extension cellflow._cellflow. No physics here: it only exposes
+// the core. std::invalid_argument and std::domain_error reach Python as
+// ValueError (pybind11's standard translation); SimulationError gets its own
+// Python class.
+#include "bindings.hpp"
+
+#include "utils/errors.hpp"
+
+#include <pybind11/pybind11.h>
+
+namespace py = pybind11;
+
+PYBIND11_MODULE(_cellflow, m) {
+  m.doc() = "CellFlow core bindings (use the cellflow package, not this module)";
+  static py::exception<cellflow::SimulationError> simulation_error(m, "SimulationError",
+                                                                   PyExc_RuntimeError);
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p)
+        std::rethrow_exception(p);
+    } catch (cellflow::SimulationError const &e) {
+      PyErr_SetString(simulation_error.ptr(), e.what());
+    }
+  });
+  cellflow::bindings::bind_shapes(m);
+  cellflow::bindings::bind_lb(m);
+  cellflow::bindings::bind_system(m);
+}

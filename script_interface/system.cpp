@@ -1,0 +1,23 @@
+#include "bindings.hpp"
+
+#include "System.hpp"
+
+#include <pybind11/eigen.h>
+
+namespace py = pybind11;
+
+namespace cellflow::bindings {
+
+void bind_system(py::module_ &m) {
+  py::class_<System, std::shared_ptr<System>>(m, "System")
+      .def(py::init<Vector3d const &, double>(), py::arg("box_l"), py::arg("time_step"))
+      .def_property_readonly("box_l", &System::box_l)
+      .def_property("time_step", &System::time_step, &System::set_time_step)
+      .def_property_readonly("time", &System::time)
+      .def_property_readonly("steps", &System::steps)
+      .def_property("lb", &System::lb, &System::set_lb)
+      .def("integrate", &System::integrate, py::arg("steps"),
+           py::call_guard<py::gil_scoped_release>());
+}
+
+} // namespace cellflow::bindings
