@@ -9,7 +9,10 @@
 #include <vtkPointData.h>
 #include <vtkXMLImageDataWriter.h>
 
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
+#include <fstream>
 #include <stdexcept>
 
 namespace cellflow::io {
@@ -48,12 +51,15 @@ void write_lb_vtk(lb::LBFluid const &fluid, std::string const &path) {
   image->GetPointData()->AddArray(boundary);
 
   std::string const tmp = path + ".tmp";
+  if (!std::ofstream(tmp)) // report an unwritable path ourselves, before VTK logs it
+    throw std::runtime_error("write_vtk: cannot write '" + path + "' (" + std::strerror(errno) +
+                             ")");
   vtkNew<vtkXMLImageDataWriter> writer;
   writer->SetFileName(tmp.c_str());
   writer->SetInputData(image);
   writer->SetDataModeToAppended();
   writer->EncodeAppendedDataOff();
-  if (writer->Write() != 1) {
+  if (writer->Write() != 1 || writer->GetErrorCode() != 0) {
     std::remove(tmp.c_str());
     throw std::runtime_error("write_vtk: cannot write '" + path + "'");
   }

@@ -65,6 +65,10 @@ LBFluid::LBFluid(LBParameters const &params, Vector3d const &box_l) : m_params(p
   m_gamma_bulk = params.gamma_bulk();
   m_rho0_lu = params.density_lu();
   set_ext_force_density(params.ext_force_density);
+  // Start at rest: the physical momentum j + F/2 is zero when j = -F/2.
+  Populations const start = equilibrium(m_rho0_lu, -0.5 * m_ext_force_lu);
+  for (int i = 0; i < Q; ++i)
+    std::fill_n(m_pop[m_current].data() + i * stride, stride, start[i] - w[i] * m_rho0_lu);
 }
 
 void LBFluid::set_ext_force_density(Vector3d const &f) {

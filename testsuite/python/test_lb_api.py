@@ -1,0 +1,158 @@
+"""LB user API: parameter checks, node and slice access, boundaries, VTK."""
+
+import os
+
+import numpy as np
+import pytest
+
+import cellflow
+from cellflow.lb import LBFluid
+from lb_helpers import make_fluid
+
+GOOD = dict(agrid=1.0, tau=0.1, density=1.025, kinematic_viscosity=1.5)
+
+
+@pytest.mark.parametrize("name, value", [
+    ("tau", 0.0), ("tau", -0.1), ("agrid", -1.0), ("density", 0.0),
+    ("kinematic_viscosity", 0.0), ("kinematic_viscosity", -1.5),
+    ("kinematic_viscosity", 1e-5),  # nu tau / agrid^2 = 1e-6: relaxation rate ~2
+    ("tau", float("nan")), ("bulk_viscosity", -1.0), ("max_lattice_velocity", 2.0),
+    ("ext_force_density", [1.0, 2.0]), ("ext_force_density", [np.inf, 0, 0]),
+])
+def test_bad_lb_parameter_names_the_parameter(name, value):
+    kwargs = dict(GOOD, **{name: value})
+    with pytest.raises(ValueError, match=f"'{name}'"):
+        LBFluid(**kwargs)
+
+
+def test_unknown_and_missing_keywords():
+    with pytest.raises(ValueError, match="unknown parameter.*'visc'"):
+        LBFluid(visc=1.0, **GOOD)
+    with pytest.raises(ValueError, match="missing.*'tau'"):
+        LBFluid(agrid=1.0, density=1.0, kinematic_viscosity=1.0)
+
+
+def test_box_not_multiple_of_agrid():
+    system = cellflow.System(box_l=[10.0, 10.0, 10.5], time_step=0.1)
+    with pytest.raises(ValueError, match="'box_l'"):
+        system.lb = LBFluid(**GOOD)
+    assert system.lb is None
+
+
+def test_tau_not_multiple_of_time_step():
+    system = cellflow.System(box_l=[4.0, 4.0, 4.0], time_step=0.03)
+    with pytest.raises(ValueError, match="'tau'.*time_step"):
+        system.lb = LBFluid(**GOOD)
+    with pytest.raises(ValueError, match="'time_step'"):
+        cellflow.System(box_l=[4, 4, 4], time_step=0.0)
+    with pytest.raises(ValueError, match="'box_l'"):
+        cellflow.System(box_l=[4, -4, 4], time_step=0.1)
+
+
+def test_lb_every_tau_over_dt_steps():
+    system = cellflow.System(box_l=[4.0, 4.0, 4.0], time_step=0.025)
+    lbf = LBFluid(**GOOD)
+    system.lb = lbf
+    system.integrator.run(40)
+    assert lbf.steps == 10
+    assert system.time == pytest.approx(1.0)
+
+
+def test_instability_is_reported_with_step_and_node():
+    system, lbf = make_fluid([4, 4, 4], ext_force_density=[0.05, 0, 0])
+    with pytest.raises(cellflow.SimulationError, match=r"step \d+, node \(\d+, \d+, \d+\)"):
+        system.integrator.run(100)
+
+
+def test_nan_is_reported():
+    system, lbf = make_fluid([4, 4, 4])
+    pop = lbf[1, 1, 1].population
+    with pytest.raises(ValueError, match="'population'"):
+        lbf[1, 1, 1].population = np.full(19, np.nan)
+    np.testing.assert_array_equal(lbf[1, 1, 1].population, pop)
+
+
+def test_node_and_slice_access_shapes_and_round_trip():
+    system, lbf = make_fluid([6, 5, 4], agrid=0.5, tau=0.01, kinematic_viscosity=1.0)
+    assert lbf.shape == (12, 10, 8)
+    assert lbf[1, 2, 3].velocity.shape == (3,)
+    assert np.isscalar(lbf[1, 2, 3].density) or lbf[1, 2, 3].density.shape == ()
+    assert lbf[:, :, 5].velocity.shape == (12, 10, 3)
+    assert lbf[::2, 3, :].density.shape == (6, 8)
+    assert lbf[-1, -1, -1].population.shape == (19,)
+    u = np.zeros((12, 10, 3))
+    u[..., 0] = np.linspace(-1, 1, 12)[:, None]
+    lbf[:, :, 5].velocity = u
+    np.testing.assert_allclose(lbf[:, :, 5].velocity, u, atol=1e-14)
+    lbf[2, 2, 2].density = 1.1
+    assert lbf[2, 2, 2].density == pytest.approx(1.1, rel=1e-14)
+    assert lbf[2, 2, 2].population.sum() == pytest.approx(1.1, rel=1e-14)
+    with pytest.raises(IndexError):
+        lbf[12, 0, 0].velocity
+    with pytest.raises(IndexError):
+        lbf[0, 0].velocity
+    with pytest.raises(ValueError, match="velocity"):
+        lbf[0, 0, 0].velocity = [100.0, 0, 0]  # 1 lattice unit: above the Mach limit
+
+
+def test_boundary_flags_and_wall_velocity_limit():
+    system, lbf = make_fluid([6, 6, 6])
+    wall = cellflow.shapes.Wall(normal=[0, 0, 1], dist=2.0)
+    b = lbf.add_boundary(wall, velocity=[0.1, 0, 0])
+    flags = lbf[0, 0, :].is_boundary
+    np.testing.assert_array_equal(flags, [True, True, False, False, False, False])
+    np.testing.assert_allclose(lbf[0, 0, 0].velocity, [0.1, 0, 0])
+    with pytest.raises(ValueError, match="'velocity'"):
+        lbf.add_boundary(wall, velocity=[0.3, 0, 0])
+    assert b.get_force().shape == (3,)
+    with pytest.raises(ValueError, match="'shape'"):
+        cellflow.lb.LBBoundary(shape="wall")
+
+
+def test_union_and_inverted_shapes_as_boundaries():
+    system, lbf = make_fluid([10, 10, 2])
+    posts = cellflow.shapes.Union(shapes=[
+        cellflow.shapes.Cylinder(center=[2.5, 5, 1], axis=[0, 0, 1], radius=1.5),
+        cellflow.shapes.Cylinder(center=[7.5, 5, 1], axis=[0, 0, 1], radius=1.5)])
+    lbf.add_boundary(posts)
+    flags = lbf[:, 5, 0].is_boundary
+    np.testing.assert_array_equal(np.nonzero(flags)[0], [1, 2, 3, 6, 7, 8])
+    system2, lbf2 = make_fluid([10, 10, 2])
+    lbf2.add_boundary(cellflow.shapes.Inverted(shape=posts))
+    np.testing.assert_array_equal(lbf2[:, 5, 0].is_boundary, ~flags)
+
+
+def test_moving_box_faces_drive_uniform_flow():
+    """All six faces of a closed box moving with v0: the fluid inside ends at v0
+    (the balancing-force set-up of the paper)."""
+    n, v0 = 10, 0.01
+    system, lbf = make_fluid([n, n, n])
+    box = cellflow.shapes.Rhomboid(corner=[1, 1, 1], a=[n - 2, 0, 0], b=[0, n - 2, 0],
+                                   c=[0, 0, n - 2], direction=-1)
+    lbf.add_boundary(box, velocity=[v0, 0, 0])
+    system.integrator.run(2000)
+    inner = lbf[2:-2, 2:-2, 2:-2].velocity
+    # uniform flow is an exact solution; a normal inflow/outflow face adds a
+    # small compressibility (density) gradient, O(v0^2): 1% of v0
+    assert np.max(np.abs(inner[..., 0] - v0)) < 0.01 * v0
+    assert np.max(np.abs(inner[..., 1:])) < 0.01 * v0
+
+
+def test_vtk_output_is_readable(tmp_path):
+    vtk = pytest.importorskip("vtk")
+    system, lbf = make_fluid([4, 3, 2], ext_force_density=[1e-3, 0, 0])
+    system.integrator.run(5)
+    path = tmp_path / "flow.vti"
+    lbf.write_vtk(path)
+    assert not os.path.exists(str(path) + ".tmp")
+    reader = vtk.vtkXMLImageDataReader()
+    reader.SetFileName(str(path))
+    reader.Update()
+    data = reader.GetOutput()
+    assert data.GetDimensions() == (4, 3, 2)
+    from vtk.util.numpy_support import vtk_to_numpy
+    vel = vtk_to_numpy(data.GetPointData().GetArray("velocity"))
+    # VTK orders points x fastest
+    np.testing.assert_allclose(vel[1 + 4 * 2 + 12 * 1], lbf[1, 2, 1].velocity)
+    with pytest.raises(RuntimeError, match="cannot write"):
+        lbf.write_vtk(tmp_path / "missing_dir" / "flow.vti")
