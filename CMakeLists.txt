@@ -27,7 +27,9 @@ find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(VTK 9 REQUIRED COMPONENTS CommonCore CommonDataModel IOXML)
 
 add_library(cellflow_warnings INTERFACE)
-target_compile_options(cellflow_warnings INTERFACE -Wall -Wextra -Wpedantic)
+target_compile_options(cellflow_warnings INTERFACE -Wall -Wextra -Wpedantic
+  # ISO mode (-std=c++17) would switch off FMA contraction, which the LB kernel relies on
+  -ffp-contract=fast)
 if(CELLFLOW_NATIVE)
   target_compile_options(cellflow_warnings INTERFACE -march=native)
 endif()

@@ -25,8 +25,8 @@ int System::lb_interval() const {
   long const k = std::lround(ratio);
   std::ostringstream allowed;
   allowed << "an integer multiple of time_step = " << m_time_step;
-  require(k >= 1 && std::abs(ratio - k) < 1e-9 * ratio, "LBFluid", "tau",
-          allowed.str().c_str(), m_lb->params().tau);
+  require(k >= 1 && std::abs(ratio - k) < 1e-9 * ratio, "LBFluid", "tau", allowed.str().c_str(),
+          m_lb->params().tau);
   return static_cast<int>(k);
 }
 

@@ -22,8 +22,8 @@ using Indices = std::vector<int>;
 /// Calls fn(out_pointer, node) for every node of the product ix x iy x iz and
 /// returns the array of shape (len(ix), len(iy), len(iz), components).
 template <typename Fn>
-py::array_t<double> field(Indices const &ix, Indices const &iy, Indices const &iz,
-                          int components, Fn fn) {
+py::array_t<double> field(Indices const &ix, Indices const &iy, Indices const &iz, int components,
+                          Fn fn) {
   std::vector<py::ssize_t> shape{static_cast<py::ssize_t>(ix.size()),
                                  static_cast<py::ssize_t>(iy.size()),
                                  static_cast<py::ssize_t>(iz.size())};
@@ -66,8 +66,7 @@ void bind_lb(py::module_ &m) {
   py::class_<lb::LBParameters>(m, "LBParameters")
       .def(py::init<double, double, double, double, double, Vector3d const &, double>(),
            py::arg("agrid"), py::arg("tau"), py::arg("density"), py::arg("kinematic_viscosity"),
-           py::arg("bulk_viscosity"), py::arg("ext_force_density"),
-           py::arg("max_lattice_velocity"))
+           py::arg("bulk_viscosity"), py::arg("ext_force_density"), py::arg("max_lattice_velocity"))
       .def_readonly("agrid", &lb::LBParameters::agrid)
       .def_readonly("tau", &lb::LBParameters::tau)
       .def_readonly("density", &lb::LBParameters::density)
@@ -137,9 +136,8 @@ void bind_lb(py::module_ &m) {
       .def("boundary_force", [](LBFluid const &f, int i) { return f.boundaries().at(i).force; })
       .def("total_mass", &LBFluid::total_mass)
       .def("total_momentum", &LBFluid::total_momentum)
-      .def("write_vtk", [](LBFluid const &f, std::string const &path) {
-        io::write_lb_vtk(f, path);
-      });
+      .def("write_vtk",
+           [](LBFluid const &f, std::string const &path) { io::write_lb_vtk(f, path); });
 }
 
 } // namespace cellflow::bindings

@@ -35,7 +35,7 @@ constexpr std::array<double, Q> w = {1. / 3.,  1. / 18., 1. / 18., 1. / 18., 1. 
                                      1. / 36., 1. / 36., 1. / 36., 1. / 36.};
 
 /// Index of the opposite velocity: c[opposite[i]] == -c[i].
-constexpr std::array<int, Q> opposite = {0,  2,  1,  4,  3,  6,  5,  8,  7, 10,
+constexpr std::array<int, Q> opposite = {0, 2,  1,  4,  3,  6,  5,  8,  7, 10,
                                          9, 12, 11, 14, 13, 16, 15, 18, 17};
 
 constexpr double cs2 = 1. / 3.;

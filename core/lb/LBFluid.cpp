@@ -24,8 +24,8 @@ int box_nodes(double box, double agrid, char const *axis) {
   long const n = std::lround(ratio);
   std::ostringstream allowed;
   allowed << "an integer multiple of agrid = " << agrid << " along " << axis;
-  require(std::isfinite(box) && box > 0. && n >= 1 && std::abs(ratio - n) < 1e-9 * ratio,
-          "LBFluid", "box_l", allowed.str().c_str(), box);
+  require(std::isfinite(box) && box > 0. && n >= 1 && std::abs(ratio - n) < 1e-9 * ratio, "LBFluid",
+          "box_l", allowed.str().c_str(), box);
   return static_cast<int>(n);
 }
 
@@ -59,7 +59,7 @@ LBFluid::LBFluid(LBParameters const &params, Vector3d const &box_l) : m_params(p
   for (auto &p : m_pop)
     p.assign(static_cast<std::size_t>(Q * stride), 0.);
   m_force.assign(static_cast<std::size_t>(3 * stride), 0.);
-  m_fluid.assign(static_cast<std::size_t>(stride), 1);
+  m_fluid.assign(static_cast<std::size_t>(stride), 0); // ghosts count as solid in the kernel
   m_boundary.assign(static_cast<std::size_t>(stride), -1);
   m_gamma_shear = params.gamma_shear();
   m_gamma_bulk = params.gamma_bulk();
@@ -69,6 +69,7 @@ LBFluid::LBFluid(LBParameters const &params, Vector3d const &box_l) : m_params(p
   Populations const start = equilibrium(m_rho0_lu, -0.5 * m_ext_force_lu);
   for (int i = 0; i < Q; ++i)
     std::fill_n(m_pop[m_current].data() + i * stride, stride, start[i] - w[i] * m_rho0_lu);
+  rebuild_boundaries(); // marks the interior nodes as fluid
 }
 
 void LBFluid::set_ext_force_density(Vector3d const &f) {
@@ -93,46 +94,87 @@ Vector3d LBFluid::node_position(Vector3i const &node) const {
 // The kernel
 // ---------------------------------------------------------------------------
 
+namespace {
+/// Nodes per work item of the kernel (a contiguous run of one z plane).
+constexpr std::ptrdiff_t chunk_nodes = 1024;
+} // namespace
+
 template <bool ForceField> void LBFluid::stream_collide() {
   double const *__restrict src = pop(m_current);
   double *__restrict dst = pop(1 - m_current);
   std::ptrdiff_t const stride = m_block.size;
-  int const nx = m_block.n[0], ny = m_block.n[1], nz = m_block.n[2];
+  int const ny = m_block.n[1], nz = m_block.n[2];
+  // The interior rows of one z plane, ghost x nodes included, are contiguous;
+  // the ghost nodes are computed as solid (written 0) and refreshed by the halo.
+  std::ptrdiff_t const plane_len = static_cast<std::ptrdiff_t>(ny) * m_block.padded[0];
+  std::ptrdiff_t const chunks = (plane_len + chunk_nodes - 1) / chunk_nodes;
   double const gs = m_gamma_shear, gb = m_gamma_bulk;
   double const as = 1. + gs, dg3 = (gb - gs) / 3.;
   double const rho0 = m_rho0_lu;
   double const ex = m_ext_force_lu[0], ey = m_ext_force_lu[1], ez = m_ext_force_lu[2];
   double const vmax2 = m_params.max_lattice_velocity * m_params.max_lattice_velocity;
   double *__restrict force = m_force.data();
-  std::uint8_t const *__restrict fluid = m_fluid.data();
+  double const *__restrict fluid = m_mask.data();
   constexpr double w0 = 1. / 3., w1 = 1. / 18., w2 = 1. / 36.;
   int unstable = 0;
 
 #pragma omp parallel for collapse(2) schedule(static) reduction(| : unstable)
   for (int z = 1; z <= nz; ++z) {
-    for (int y = 1; y <= ny; ++y) {
-      std::ptrdiff_t const row = m_block.index(1, y, z);
-      double const *__restrict s[Q];
-      double *__restrict d[Q];
-      for (int i = 0; i < Q; ++i) {
-        s[i] = src + i * stride + row - m_shift[i];
-        d[i] = dst + i * stride + row;
-      }
-      double *__restrict fx = force + row;
-      double *__restrict fy = force + stride + row;
-      double *__restrict fz = force + 2 * stride + row;
-      std::uint8_t const *__restrict fl = fluid + row;
-      int bad = 0;
-#pragma omp simd reduction(| : bad)
-      for (int x = 0; x < nx; ++x) {
-        double const n0 = s[0][x], n1 = s[1][x], n2 = s[2][x], n3 = s[3][x], n4 = s[4][x],
-                     n5 = s[5][x], n6 = s[6][x], n7 = s[7][x], n8 = s[8][x], n9 = s[9][x],
-                     n10 = s[10][x], n11 = s[11][x], n12 = s[12][x], n13 = s[13][x],
-                     n14 = s[14][x], n15 = s[15][x], n16 = s[16][x], n17 = s[17][x],
-                     n18 = s[18][x];
+    for (std::ptrdiff_t chunk = 0; chunk < chunks; ++chunk) {
+      std::ptrdiff_t const begin = m_block.index(0, 1, z) + chunk * chunk_nodes;
+      std::ptrdiff_t const len = std::min(chunk_nodes, plane_len - chunk * chunk_nodes);
+      double *__restrict fx = force + begin;
+      double *__restrict fy = force + stride + begin;
+      double *__restrict fz = force + 2 * stride + begin;
+      double const *__restrict fl = fluid + begin;
+      double const *__restrict r0 = src + 0 * stride + begin - m_shift[0];
+      double const *__restrict r1 = src + 1 * stride + begin - m_shift[1];
+      double const *__restrict r2 = src + 2 * stride + begin - m_shift[2];
+      double const *__restrict r3 = src + 3 * stride + begin - m_shift[3];
+      double const *__restrict r4 = src + 4 * stride + begin - m_shift[4];
+      double const *__restrict r5 = src + 5 * stride + begin - m_shift[5];
+      double const *__restrict r6 = src + 6 * stride + begin - m_shift[6];
+      double const *__restrict r7 = src + 7 * stride + begin - m_shift[7];
+      double const *__restrict r8 = src + 8 * stride + begin - m_shift[8];
+      double const *__restrict r9 = src + 9 * stride + begin - m_shift[9];
+      double const *__restrict r10 = src + 10 * stride + begin - m_shift[10];
+      double const *__restrict r11 = src + 11 * stride + begin - m_shift[11];
+      double const *__restrict r12 = src + 12 * stride + begin - m_shift[12];
+      double const *__restrict r13 = src + 13 * stride + begin - m_shift[13];
+      double const *__restrict r14 = src + 14 * stride + begin - m_shift[14];
+      double const *__restrict r15 = src + 15 * stride + begin - m_shift[15];
+      double const *__restrict r16 = src + 16 * stride + begin - m_shift[16];
+      double const *__restrict r17 = src + 17 * stride + begin - m_shift[17];
+      double const *__restrict r18 = src + 18 * stride + begin - m_shift[18];
+      double *__restrict d0 = dst + 0 * stride + begin;
+      double *__restrict d1 = dst + 1 * stride + begin;
+      double *__restrict d2 = dst + 2 * stride + begin;
+      double *__restrict d3 = dst + 3 * stride + begin;
+      double *__restrict d4 = dst + 4 * stride + begin;
+      double *__restrict d5 = dst + 5 * stride + begin;
+      double *__restrict d6 = dst + 6 * stride + begin;
+      double *__restrict d7 = dst + 7 * stride + begin;
+      double *__restrict d8 = dst + 8 * stride + begin;
+      double *__restrict d9 = dst + 9 * stride + begin;
+      double *__restrict d10 = dst + 10 * stride + begin;
+      double *__restrict d11 = dst + 11 * stride + begin;
+      double *__restrict d12 = dst + 12 * stride + begin;
+      double *__restrict d13 = dst + 13 * stride + begin;
+      double *__restrict d14 = dst + 14 * stride + begin;
+      double *__restrict d15 = dst + 15 * stride + begin;
+      double *__restrict d16 = dst + 16 * stride + begin;
+      double *__restrict d17 = dst + 17 * stride + begin;
+      double *__restrict d18 = dst + 18 * stride + begin;
+      double u2_max = 0., rho_sum = 0.;
+#pragma omp simd reduction(max : u2_max) reduction(+ : rho_sum)
+      for (std::ptrdiff_t x = 0; x < len; ++x) {
+        double const n0 = r0[x], n1 = r1[x], n2 = r2[x], n3 = r3[x], n4 = r4[x], n5 = r5[x],
+                     n6 = r6[x], n7 = r7[x], n8 = r8[x], n9 = r9[x], n10 = r10[x], n11 = r11[x],
+                     n12 = r12[x], n13 = r13[x], n14 = r14[x], n15 = r15[x], n16 = r16[x],
+                     n17 = r17[x], n18 = r18[x];
         // moments of the deviations n_i - w_i rho_0
-        double const rho_dev = n0 + n1 + n2 + n3 + n4 + n5 + n6 + n7 + n8 + n9 + n10 + n11 +
-                               n12 + n13 + n14 + n15 + n16 + n17 + n18;
+        double const rho_dev = n0 + n1 + n2 + n3 + n4 + n5 + n6 + n7 + n8 + n9 + n10 + n11 + n12 +
+                               n13 + n14 + n15 + n16 + n17 + n18;
         double const jx = (n1 - n2) + (n7 - n8) + (n9 - n10) + (n11 - n12) + (n13 - n14);
         double const jy = (n3 - n4) + (n7 - n8) - (n9 - n10) + (n15 - n16) + (n17 - n18);
         double const jz = (n5 - n6) + (n11 - n12) - (n13 - n14) + (n15 - n16) - (n17 - n18);
@@ -172,9 +214,11 @@ template <bool ForceField> void LBFluid::stream_collide() {
         double const syz = jhy * uz + gs * qyz + 0.5 * as * (uy * Fz + uz * Fy);
         double const jpx = jx + Fx, jpy = jy + Fy, jpz = jz + Fz;
         double const a = rho_dev - 1.5 * (sxx + syy + szz);
-        bool const is_fluid = fl[x] != 0;
-        double const u2 = ux * ux + uy * uy + uz * uz;
-        bad |= static_cast<int>(is_fluid && !(u2 <= vmax2 && rho > 0.));
+        // stability watch, as reductions that vectorise: the largest speed
+        // on a fluid node, and a sum of densities that any NaN/inf poisons
+        double const mask = fl[x];
+        u2_max = std::max(u2_max, mask * (ux * ux + uy * uy + uz * uz));
+        rho_sum += mask * rho;
 
         double const e1 = w1 * (a + 4.5 * sxx), o1 = (3. * w1) * jpx;
         double const e3 = w1 * (a + 4.5 * syy), o3 = (3. * w1) * jpy;
@@ -185,28 +229,29 @@ template <bool ForceField> void LBFluid::stream_collide() {
         double const e13 = w2 * (a + 4.5 * (sxx + szz - 2. * sxz)), o13 = (3. * w2) * (jpx - jpz);
         double const e15 = w2 * (a + 4.5 * (syy + szz + 2. * syz)), o15 = (3. * w2) * (jpy + jpz);
         double const e17 = w2 * (a + 4.5 * (syy + szz - 2. * syz)), o17 = (3. * w2) * (jpy - jpz);
-        // solid nodes are kept at rest; their slots that matter are rewritten by the links
-        d[0][x] = is_fluid ? w0 * a : 0.;
-        d[1][x] = is_fluid ? e1 + o1 : 0.;
-        d[2][x] = is_fluid ? e1 - o1 : 0.;
-        d[3][x] = is_fluid ? e3 + o3 : 0.;
-        d[4][x] = is_fluid ? e3 - o3 : 0.;
-        d[5][x] = is_fluid ? e5 + o5 : 0.;
-        d[6][x] = is_fluid ? e5 - o5 : 0.;
-        d[7][x] = is_fluid ? e7 + o7 : 0.;
-        d[8][x] = is_fluid ? e7 - o7 : 0.;
-        d[9][x] = is_fluid ? e9 + o9 : 0.;
-        d[10][x] = is_fluid ? e9 - o9 : 0.;
-        d[11][x] = is_fluid ? e11 + o11 : 0.;
-        d[12][x] = is_fluid ? e11 - o11 : 0.;
-        d[13][x] = is_fluid ? e13 + o13 : 0.;
-        d[14][x] = is_fluid ? e13 - o13 : 0.;
-        d[15][x] = is_fluid ? e15 + o15 : 0.;
-        d[16][x] = is_fluid ? e15 - o15 : 0.;
-        d[17][x] = is_fluid ? e17 + o17 : 0.;
-        d[18][x] = is_fluid ? e17 - o17 : 0.;
+        // solid (and ghost) nodes are kept at rest (mask 0); the slots that
+        // matter are rewritten by the halo exchange and the boundary links
+        d0[x] = mask * (w0 * a);
+        d1[x] = mask * (e1 + o1);
+        d2[x] = mask * (e1 - o1);
+        d3[x] = mask * (e3 + o3);
+        d4[x] = mask * (e3 - o3);
+        d5[x] = mask * (e5 + o5);
+        d6[x] = mask * (e5 - o5);
+        d7[x] = mask * (e7 + o7);
+        d8[x] = mask * (e7 - o7);
+        d9[x] = mask * (e9 + o9);
+        d10[x] = mask * (e9 - o9);
+        d11[x] = mask * (e11 + o11);
+        d12[x] = mask * (e11 - o11);
+        d13[x] = mask * (e13 + o13);
+        d14[x] = mask * (e13 - o13);
+        d15[x] = mask * (e15 + o15);
+        d16[x] = mask * (e15 - o15);
+        d17[x] = mask * (e17 + o17);
+        d18[x] = mask * (e17 - o17);
       }
-      unstable |= bad;
+      unstable |= static_cast<int>(!(u2_max <= vmax2) || !std::isfinite(rho_sum));
     }
   }
   m_current = 1 - m_current;
@@ -255,8 +300,8 @@ void LBFluid::check_stability() const {
           std::ostringstream msg;
           msg << "LBFluid: the fluid became unstable at LB step " << m_steps + 1 << ", node ("
               << node[0] << ", " << node[1] << ", " << node[2] << "): density " << rho
-              << " (lattice units), speed " << u << " lattice units (limit max_lattice_velocity = "
-              << m_params.max_lattice_velocity
+              << " (lattice units), speed " << u
+              << " lattice units (limit max_lattice_velocity = " << m_params.max_lattice_velocity
               << "). Reduce the forcing or the wall velocity, or refine tau.";
           throw SimulationError(msg.str());
         }
@@ -348,7 +393,7 @@ void LBFluid::clear_boundaries() {
 
 void LBFluid::rebuild_boundaries() {
   Vector3i const &n = m_block.n;
-  std::fill(m_fluid.begin(), m_fluid.end(), 1);
+  std::fill(m_fluid.begin(), m_fluid.end(), 0);
   std::fill(m_boundary.begin(), m_boundary.end(), -1);
   for (int z = 0; z < n[2]; ++z)
     for (int y = 0; y < n[1]; ++y)
@@ -356,6 +401,7 @@ void LBFluid::rebuild_boundaries() {
         Vector3i const node = Vector3i(x, y, z) + m_block.offset;
         Vector3d const pos = node_position(node);
         std::ptrdiff_t const idx = m_block.interior_index({x, y, z});
+        m_fluid[idx] = 1;
         for (std::size_t b = 0; b < m_boundaries.size(); ++b)
           if (m_boundaries[b].shape->is_inside(pos)) {
             m_fluid[idx] = 0;
@@ -363,10 +409,11 @@ void LBFluid::rebuild_boundaries() {
             break;
           }
       }
+  m_mask.assign(m_fluid.begin(), m_fluid.end());
   // a solid node is at rest: zero deviation in both buffers
   for (auto &buffer : m_pop)
     for (std::ptrdiff_t idx = 0; idx < m_block.size; ++idx)
-      if (!m_fluid[idx])
+      if (m_boundary[idx] >= 0)
         for (int i = 0; i < Q; ++i)
           buffer[i * m_block.size + idx] = 0.;
   m_links.clear();
@@ -495,7 +542,9 @@ bool LBFluid::node_is_boundary(Vector3i const &node) const {
   return m_fluid[local_index(node)] == 0;
 }
 
-int LBFluid::node_boundary(Vector3i const &node) const { return m_boundary[local_index(node)]; }
+int LBFluid::node_boundary(Vector3i const &node) const {
+  return m_boundary[local_index(node)];
+}
 
 void LBFluid::add_node_force_density(Vector3i const &node, Vector3d const &f) {
   std::ptrdiff_t const idx = local_index(node);

@@ -126,6 +126,7 @@ private:
   aligned_vector<double> m_force;              ///< [3][padded size] extra force, lattice units
   bool m_force_active = false;
   std::vector<std::uint8_t> m_fluid;    ///< 1 for fluid nodes (padded index)
+  aligned_vector<double> m_mask;        ///< the same as 1.0/0.0, for the kernel
   std::vector<std::int16_t> m_boundary; ///< owning boundary per node, -1 for fluid
   std::vector<LBBoundary> m_boundaries;
   std::vector<Link> m_links;

@@ -6,9 +6,9 @@
 
 namespace cellflow::lb {
 
-LBParameters::LBParameters(double agrid_, double tau_, double density_,
-                           double kinematic_viscosity_, double bulk_viscosity_,
-                           Vector3d const &ext_force_density_, double max_lattice_velocity_)
+LBParameters::LBParameters(double agrid_, double tau_, double density_, double kinematic_viscosity_,
+                           double bulk_viscosity_, Vector3d const &ext_force_density_,
+                           double max_lattice_velocity_)
     : agrid(agrid_), tau(tau_), density(density_), kinematic_viscosity(kinematic_viscosity_),
       bulk_viscosity(bulk_viscosity_), ext_force_density(ext_force_density_),
       max_lattice_velocity(max_lattice_velocity_) {

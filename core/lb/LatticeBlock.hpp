@@ -33,9 +33,7 @@ struct LatticeBlock {
   std::ptrdiff_t interior_index(Vector3i const &i) const {
     return index(i[0] + ghost, i[1] + ghost, i[2] + ghost);
   }
-  std::ptrdiff_t interior_count() const {
-    return static_cast<std::ptrdiff_t>(n[0]) * n[1] * n[2];
-  }
+  std::ptrdiff_t interior_count() const { return static_cast<std::ptrdiff_t>(n[0]) * n[1] * n[2]; }
   /// Offset between a node and its neighbour along c.
   std::ptrdiff_t shift(int cx, int cy, int cz) const { return cx + stride_y * cy + stride_z * cz; }
 };

@@ -26,7 +26,9 @@ Wall::Wall(Vector3d const &normal, double dist) : m_dist(dist) {
   m_normal = normal.normalized();
 }
 
-double Wall::distance(Vector3d const &pos) const { return m_normal.dot(pos) - m_dist; }
+double Wall::distance(Vector3d const &pos) const {
+  return m_normal.dot(pos) - m_dist;
+}
 
 Sphere::Sphere(Vector3d const &center, double radius, int direction)
     : m_center(center), m_radius(radius), m_direction(direction) {
@@ -67,8 +69,8 @@ double Cylinder::distance(Vector3d const &pos) const {
   return m_direction * dist;
 }
 
-Rhomboid::Rhomboid(Vector3d const &corner, Vector3d const &a, Vector3d const &b,
-                   Vector3d const &c, int direction)
+Rhomboid::Rhomboid(Vector3d const &corner, Vector3d const &a, Vector3d const &b, Vector3d const &c,
+                   int direction)
     : m_corner(corner), m_edges{a, b, c}, m_direction(direction) {
   check_finite("Rhomboid", "corner", corner);
   check_finite("Rhomboid", "a", a);
@@ -102,8 +104,8 @@ double Rhomboid::distance(Vector3d const &pos) const {
   double outside2 = 0.;
   for (int k = 0; k < 3; ++k) {
     // signed distances from the two faces with normal +-m_normals[k]
-    double const s = m_normals[k].dot(d);                // > 0 outside the corner face
-    double const face = std::max(s, -s - m_width[k]);     // the nearer of the two faces
+    double const s = m_normals[k].dot(d);             // > 0 outside the corner face
+    double const face = std::max(s, -s - m_width[k]); // the nearer of the two faces
     plane_max = std::max(plane_max, face);
     if (face > 0.)
       outside2 += face * face;

@@ -44,8 +44,9 @@ TEST(LBParameters, RejectsBadValuesNamingTheParameter) {
             std::string::npos);
   EXPECT_NE(msg([] { LBParameters(0., 0.1, 1., 1., -1., Vector3d::Zero()); }).find("'agrid'"),
             std::string::npos);
-  EXPECT_NE(msg([] { LBParameters(1., 0.1, 1., 0., -1., Vector3d::Zero()); })
-                .find("'kinematic_viscosity'"),
+  EXPECT_NE(msg([] {
+              LBParameters(1., 0.1, 1., 0., -1., Vector3d::Zero());
+            }).find("'kinematic_viscosity'"),
             std::string::npos);
   EXPECT_NE(msg([] { LBParameters(1., 0.1, -1., 1., -1., Vector3d::Zero()); }).find("'density'"),
             std::string::npos);

@@ -32,28 +32,27 @@ TEST(Shapes, SphereAndInversion) {
 TEST(Shapes, CylinderTubeAndCaps) {
   double const inf = std::numeric_limits<double>::infinity();
   Cylinder const tube(Vector3d(5, 5, 0), Vector3d(0, 0, 1), 3., inf, -1);
-  EXPECT_DOUBLE_EQ(tube.distance({5, 6, 100}), 2.);  // fluid inside, 2 from the wall
-  EXPECT_DOUBLE_EQ(tube.distance({5, 9, -7}), -1.);  // solid outside
+  EXPECT_DOUBLE_EQ(tube.distance({5, 6, 100}), 2.); // fluid inside, 2 from the wall
+  EXPECT_DOUBLE_EQ(tube.distance({5, 9, -7}), -1.); // solid outside
   Cylinder const post(Vector3d(0, 0, 0), Vector3d(1, 0, 0), 1., 4., 1);
-  EXPECT_DOUBLE_EQ(post.distance({3, 0, 0}), 1.);    // beyond the cap
+  EXPECT_DOUBLE_EQ(post.distance({3, 0, 0}), 1.);            // beyond the cap
   EXPECT_DOUBLE_EQ(post.distance({3, 0, 2}), std::sqrt(2.)); // beyond the rim edge
   EXPECT_DOUBLE_EQ(post.distance({0, 0, 0.5}), -0.5);
 }
 
 TEST(Shapes, RhomboidBoxIsExactAndSkewedIsPlaneBound) {
-  Rhomboid const box(Vector3d(0, 0, 0), Vector3d(2, 0, 0), Vector3d(0, 3, 0), Vector3d(0, 0, 4),
-                     1);
+  Rhomboid const box(Vector3d(0, 0, 0), Vector3d(2, 0, 0), Vector3d(0, 3, 0), Vector3d(0, 0, 4), 1);
   EXPECT_DOUBLE_EQ(box.distance({1, 1, 1}), -1.);
   EXPECT_DOUBLE_EQ(box.distance({3, 1, 1}), 1.);
   EXPECT_DOUBLE_EQ(box.distance({3, 4, 2}), std::sqrt(2.)); // edge region
   EXPECT_DOUBLE_EQ(box.distance({1, 1.5, 5}), 1.);
-  Rhomboid const skew(Vector3d(0, 0, 0), Vector3d(1, 0, 0), Vector3d(1, 1, 0),
-                      Vector3d(0, 0, 1), 1);
+  Rhomboid const skew(Vector3d(0, 0, 0), Vector3d(1, 0, 0), Vector3d(1, 1, 0), Vector3d(0, 0, 1),
+                      1);
   EXPECT_TRUE(skew.is_inside({1.0, 0.5, 0.5}));
   EXPECT_FALSE(skew.is_inside({0.2, 0.5, 0.5}));
-  EXPECT_THROW(Rhomboid(Vector3d::Zero(), Vector3d(1, 0, 0), Vector3d(2, 0, 0),
-                        Vector3d(0, 0, 1), 1),
-               std::invalid_argument);
+  EXPECT_THROW(
+      Rhomboid(Vector3d::Zero(), Vector3d(1, 0, 0), Vector3d(2, 0, 0), Vector3d(0, 0, 1), 1),
+      std::invalid_argument);
 }
 
 TEST(Shapes, UnionIsMinimumAndInvertedIsNegation) {

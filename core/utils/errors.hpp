@@ -21,8 +21,7 @@ public:
 /// Throws std::invalid_argument "<object>: '<param>' must be <allowed> (got <value>)"
 /// unless @p ok holds.
 template <typename T>
-void require(bool ok, char const *object, char const *param, char const *allowed,
-             T const &value) {
+void require(bool ok, char const *object, char const *param, char const *allowed, T const &value) {
   if (!ok) {
     std::ostringstream msg;
     msg << object << ": '" << param << "' must be " << allowed << " (got " << value << ")";
