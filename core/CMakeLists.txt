@@ -3,6 +3,7 @@ add_library(cellflow_core STATIC
   lb/LBFluid.cpp
   lb/LBParameters.cpp
   shapes/Shape.cpp
+  utils/stream_triad.cpp
 )
 target_include_directories(cellflow_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(cellflow_core PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX PRIVATE cellflow_warnings)

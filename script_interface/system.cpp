@@ -1,6 +1,9 @@
 #include "bindings.hpp"
 
 #include "System.hpp"
+#include "utils/stream_triad.hpp"
+
+#include <omp.h>
 
 #include <pybind11/eigen.h>
 
@@ -18,6 +21,10 @@ void bind_system(py::module_ &m) {
       .def_property("lb", &System::lb, &System::set_lb)
       .def("integrate", &System::integrate, py::arg("steps"),
            py::call_guard<py::gil_scoped_release>());
+  m.def("stream_triad_bandwidth", &utils::stream_triad_bandwidth, py::arg("n"),
+        py::arg("repeats"), py::call_guard<py::gil_scoped_release>(),
+        "Memory bandwidth in bytes/s of a STREAM triad (for the benchmarks)");
+  m.def("omp_max_threads", [] { return omp_get_max_threads(); });
 }
 
 } // namespace cellflow::bindings
