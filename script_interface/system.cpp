@@ -21,8 +21,8 @@ void bind_system(py::module_ &m) {
       .def_property("lb", &System::lb, &System::set_lb)
       .def("integrate", &System::integrate, py::arg("steps"),
            py::call_guard<py::gil_scoped_release>());
-  m.def("stream_triad_bandwidth", &utils::stream_triad_bandwidth, py::arg("n"),
-        py::arg("repeats"), py::call_guard<py::gil_scoped_release>(),
+  m.def("stream_triad_bandwidth", &utils::stream_triad_bandwidth, py::arg("n"), py::arg("repeats"),
+        py::call_guard<py::gil_scoped_release>(),
         "Memory bandwidth in bytes/s of a STREAM triad (for the benchmarks)");
   m.def("omp_max_threads", [] { return omp_get_max_threads(); });
 }
