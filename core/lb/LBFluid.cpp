@@ -319,7 +319,7 @@ void LBFluid::halo_exchange(double *p) {
   // padded rows so that edges and corners are filled as well. Only the
   // directions that an interior node pulls from a ghost are copied.
   LatticeBlock const &b = m_block;
-  int const px = b.padded[0], py = b.padded[1], pz = b.padded[2];
+  int const px = b.padded[0], py = b.padded[1];
   Vector3i const &n = b.n;
   for (int i = 1; i < Q; ++i) {
     double *pi = p + i * b.size;
@@ -344,7 +344,6 @@ void LBFluid::halo_exchange(double *p) {
                   pi + b.index(0, 0, ghost));
     }
   }
-  (void)pz;
 }
 
 void LBFluid::apply_boundary_links() {
