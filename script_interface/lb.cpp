@@ -42,7 +42,8 @@ py::array_t<double> field(Indices const &ix, Indices const &iy, Indices const &i
 
 /// Iterates the same product over the rows of a (n, components) array.
 template <typename Fn>
-void set_field(Indices const &ix, Indices const &iy, Indices const &iz, int components,
+void set_field(LBFluid const &fluid, Indices const &ix, Indices const &iy, Indices const &iz,
+               int components,
                py::array_t<double, py::array::c_style | py::array::forcecast> const &values,
                char const *name, Fn fn) {
   auto const count = static_cast<py::ssize_t>(ix.size() * iy.size() * iz.size());
@@ -55,7 +56,10 @@ void set_field(Indices const &ix, Indices const &iy, Indices const &iz, int comp
   for (int x : ix)
     for (int y : iy)
       for (int z : iz) {
-        fn(data, Vector3i(x, y, z));
+        // a block that includes boundary nodes sets the fluid nodes only; a
+        // single boundary node is an error (raised by the core)
+        if (count == 1 || !fluid.node_is_boundary({x, y, z}))
+          fn(data, Vector3i(x, y, z));
         data += components;
       }
 }
@@ -115,7 +119,7 @@ void bind_lb(py::module_ &m) {
       .def("set_population",
            [](LBFluid &f, Indices const &ix, Indices const &iy, Indices const &iz,
               py::array_t<double, py::array::c_style | py::array::forcecast> const &v) {
-             set_field(ix, iy, iz, lb::d3q19::Q, v, "population",
+             set_field(f, ix, iy, iz, lb::d3q19::Q, v, "population",
                        [&](double const *p, Vector3i const &n) {
                          lb::Populations pop;
                          std::copy(p, p + lb::d3q19::Q, pop.begin());
@@ -125,7 +129,7 @@ void bind_lb(py::module_ &m) {
       .def("set_density_velocity",
            [](LBFluid &f, Indices const &ix, Indices const &iy, Indices const &iz,
               py::array_t<double, py::array::c_style | py::array::forcecast> const &rho_u) {
-             set_field(ix, iy, iz, 4, rho_u, "density/velocity",
+             set_field(f, ix, iy, iz, 4, rho_u, "density/velocity",
                        [&](double const *p, Vector3i const &n) {
                          f.set_node_density_velocity(n, p[0], Vector3d(p[1], p[2], p[3]));
                        });

@@ -156,3 +156,13 @@ def test_vtk_output_is_readable(tmp_path):
     np.testing.assert_allclose(vel[1 + 4 * 2 + 12 * 1], lbf[1, 2, 1].velocity)
     with pytest.raises(RuntimeError, match="cannot write"):
         lbf.write_vtk(tmp_path / "missing_dir" / "flow.vti")
+
+
+def test_block_setter_skips_boundary_nodes():
+    system, lbf = make_fluid([4, 4, 6])
+    lbf.add_boundary(cellflow.shapes.Wall(normal=[0, 0, 1], dist=1.0), velocity=[0.05, 0, 0])
+    lbf[:, :, :].velocity = [0.0, 0.02, 0.0]
+    np.testing.assert_allclose(lbf[1, 1, 3].velocity, [0, 0.02, 0], atol=1e-15)
+    np.testing.assert_allclose(lbf[1, 1, 0].velocity, [0.05, 0, 0])  # the wall keeps its own
+    with pytest.raises(ValueError, match="fluid node"):
+        lbf[1, 1, 0].velocity = [0.0, 0.02, 0.0]
