@@ -130,8 +130,9 @@ def test_shear_wave_decay_gives_input_viscosity(nu):
         times.append(system.time)
     slope = np.polyfit(times, np.log(amplitudes), 1)[0]
     nu_measured = -slope / k ** 2
-    # lattice corrections are O(k^2) ~ 4%/12 for k = 2 pi/32 plus the
-    # initialisation transient of the non-equilibrium stress: measured < 0.5%.
+    # lattice corrections are O(k^2) for k = 2 pi/32 plus the transient of the
+    # initial (equilibrium) stress: measured +0.16%, -0.0003%, +0.64% for
+    # nu = 0.05, 1/6, 0.4. A wrong gamma_shear mapping changes nu by O(10%).
     assert nu_measured == pytest.approx(nu, rel=0.01)
 
 
