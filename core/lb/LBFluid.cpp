@@ -59,7 +59,7 @@ LBFluid::LBFluid(LBParameters const &params, Vector3d const &box_l) : m_params(p
   for (auto &p : m_pop)
     p.assign(static_cast<std::size_t>(Q * stride), 0.);
   m_force.assign(static_cast<std::size_t>(3 * stride), 0.);
-  m_fluid.assign(static_cast<std::size_t>(stride), 0); // ghosts count as solid in the kernel
+  m_mask.assign(static_cast<std::size_t>(stride), 0.); // ghosts count as solid in the kernel
   m_boundary.assign(static_cast<std::size_t>(stride), -1);
   m_gamma_shear = params.gamma_shear();
   m_gamma_bulk = params.gamma_bulk();
@@ -284,7 +284,7 @@ void LBFluid::check_stability() const {
       for (int x = 0; x < n[0]; ++x) {
         Vector3i const node = Vector3i(x, y, z) + m_block.offset;
         std::ptrdiff_t const idx = local_index(node);
-        if (!m_fluid[idx])
+        if (!is_fluid(idx))
           continue;
         // the values written by this step are the post-collision ones; their
         // moments give the density and the velocity after the step
@@ -353,7 +353,8 @@ void LBFluid::apply_boundary_links() {
     bnd.force.setZero();
   double *p = pop(m_current);
   std::ptrdiff_t const stride = m_block.size;
-  std::vector<Vector3d> momentum(m_boundaries.size(), Vector3d::Zero());
+  auto &momentum = m_link_momentum;
+  momentum.assign(m_boundaries.size(), Vector3d::Zero()); // no allocation after the first step
   for (auto const &link : m_links) {
     int const i = link.dir, ib = opposite[i];
     double const outgoing = p[ib * stride + link.fluid];
@@ -392,7 +393,7 @@ void LBFluid::clear_boundaries() {
 
 void LBFluid::rebuild_boundaries() {
   Vector3i const &n = m_block.n;
-  std::fill(m_fluid.begin(), m_fluid.end(), 0);
+  std::fill(m_mask.begin(), m_mask.end(), 0.);
   std::fill(m_boundary.begin(), m_boundary.end(), -1);
   for (int z = 0; z < n[2]; ++z)
     for (int y = 0; y < n[1]; ++y)
@@ -400,15 +401,14 @@ void LBFluid::rebuild_boundaries() {
         Vector3i const node = Vector3i(x, y, z) + m_block.offset;
         Vector3d const pos = node_position(node);
         std::ptrdiff_t const idx = m_block.interior_index({x, y, z});
-        m_fluid[idx] = 1;
+        m_mask[idx] = 1.;
         for (std::size_t b = 0; b < m_boundaries.size(); ++b)
           if (m_boundaries[b].shape->is_inside(pos)) {
-            m_fluid[idx] = 0;
+            m_mask[idx] = 0.;
             m_boundary[idx] = static_cast<std::int16_t>(b);
             break;
           }
       }
-  m_mask.assign(m_fluid.begin(), m_fluid.end());
   // a solid node is at rest: zero deviation in both buffers
   for (auto &buffer : m_pop)
     for (std::ptrdiff_t idx = 0; idx < m_block.size; ++idx)
@@ -422,12 +422,12 @@ void LBFluid::rebuild_boundaries() {
       for (int x = 0; x < n[0]; ++x) {
         Vector3i const node = Vector3i(x, y, z) + m_block.offset;
         std::ptrdiff_t const idx = m_block.interior_index({x, y, z});
-        if (!m_fluid[idx])
+        if (!is_fluid(idx))
           continue;
         for (int i = 1; i < Q; ++i) {
           Vector3i const from = node - Vector3i(c[i][0], c[i][1], c[i][2]);
           std::ptrdiff_t const from_idx = local_index(from);
-          if (m_fluid[from_idx])
+          if (is_fluid(from_idx))
             continue;
           int const b = m_boundary[from_idx];
           Vector3d const uw = m_boundaries[b].velocity * to_lu;
@@ -461,7 +461,7 @@ Vector3d LBFluid::node_force_lu(std::ptrdiff_t idx) const {
 
 double LBFluid::node_density(Vector3i const &node) const {
   std::ptrdiff_t const idx = local_index(node);
-  if (!m_fluid[idx])
+  if (!is_fluid(idx))
     return m_params.density;
   double rho = m_rho0_lu;
   for (double v : gather(idx))
@@ -472,7 +472,7 @@ double LBFluid::node_density(Vector3i const &node) const {
 
 Vector3d LBFluid::node_velocity(Vector3i const &node) const {
   std::ptrdiff_t const idx = local_index(node);
-  if (!m_fluid[idx])
+  if (!is_fluid(idx))
     return m_boundaries[m_boundary[idx]].velocity;
   Populations const n = gather(idx);
   double rho = m_rho0_lu;
@@ -501,15 +501,14 @@ void LBFluid::set_node_populations(Vector3i const &node, Populations const &pop_
   }
   require(rho > 0., "LBFluid", "population", "a set with positive sum (density)", rho);
   std::ptrdiff_t const idx = local_index(node);
-  require(m_fluid[idx] != 0, "LBFluid", "node", "a fluid node (not a boundary node)",
-          node.transpose());
+  require(is_fluid(idx), "LBFluid", "node", "a fluid node (not a boundary node)", node.transpose());
   double *p = pop(m_current);
   for (int i = 0; i < Q; ++i) {
     // the value pulled by this node along c_i lives at its upstream neighbour;
     // write the interior image so that the halo exchange propagates it
     Vector3i const from = node - Vector3i(c[i][0], c[i][1], c[i][2]);
     std::ptrdiff_t const from_idx = local_index(from);
-    if (!m_fluid[from_idx])
+    if (!is_fluid(from_idx))
       continue; // a bounce-back link: set by the boundary, not free
     p[i * m_block.size + from_idx] = pop_in[i] * a3 - w[i] * m_rho0_lu;
   }
@@ -538,7 +537,7 @@ void LBFluid::set_node_density_velocity(Vector3i const &node, double rho, Vector
 }
 
 bool LBFluid::node_is_boundary(Vector3i const &node) const {
-  return m_fluid[local_index(node)] == 0;
+  return !is_fluid(local_index(node));
 }
 
 int LBFluid::node_boundary(Vector3i const &node) const {
@@ -560,7 +559,7 @@ double LBFluid::total_mass() const {
     for (int y = 0; y < n[1]; ++y)
       for (int x = 0; x < n[0]; ++x) {
         std::ptrdiff_t const idx = m_block.interior_index({x, y, z});
-        if (!m_fluid[idx])
+        if (!is_fluid(idx))
           continue;
         double rho = m_rho0_lu;
         for (double v : gather(idx))
@@ -577,7 +576,7 @@ Vector3d LBFluid::total_momentum() const {
     for (int y = 0; y < n[1]; ++y)
       for (int x = 0; x < n[0]; ++x) {
         std::ptrdiff_t const idx = m_block.interior_index({x, y, z});
-        if (!m_fluid[idx])
+        if (!is_fluid(idx))
           continue;
         Populations const v = gather(idx);
         for (int i = 0; i < Q; ++i)

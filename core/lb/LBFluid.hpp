@@ -107,6 +107,7 @@ private:
   std::ptrdiff_t local_index(Vector3i const &node) const;
   Populations gather(std::ptrdiff_t idx) const;
   Vector3d node_force_lu(std::ptrdiff_t idx) const;
+  bool is_fluid(std::ptrdiff_t idx) const { return m_mask[idx] != 0.; }
   double *pop(int buffer) { return m_pop[buffer].data(); }
   double const *pop(int buffer) const { return m_pop[buffer].data(); }
 
@@ -125,11 +126,11 @@ private:
   int m_current = 0;                           ///< buffer with the current post-collision values
   aligned_vector<double> m_force;              ///< [3][padded size] extra force, lattice units
   bool m_force_active = false;
-  std::vector<std::uint8_t> m_fluid;    ///< 1 for fluid nodes (padded index)
-  aligned_vector<double> m_mask;        ///< the same as 1.0/0.0, for the kernel
+  aligned_vector<double> m_mask;        ///< 1 for fluid nodes, 0 for solid and ghost (padded index)
   std::vector<std::int16_t> m_boundary; ///< owning boundary per node, -1 for fluid
   std::vector<LBBoundary> m_boundaries;
   std::vector<Link> m_links;
+  std::vector<Vector3d> m_link_momentum; ///< per boundary, reused every step
   Vector3d m_ext_force_lu = Vector3d::Zero();
   double m_gamma_shear = 0., m_gamma_bulk = 0., m_rho0_lu = 0.;
   long long m_steps = 0;

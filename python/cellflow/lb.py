@@ -102,8 +102,7 @@ class LBFluid:
     def _attach(self, box_l):
         core = _cellflow.LBFluid(self._params, np.asarray(box_l, dtype=float))
         for b in self._boundaries:
-            b._index = core.add_boundary(b.shape._core, b.velocity)
-            b._fluid = core
+            b._register(core)
         return core
 
     def _require_core(self):
@@ -131,8 +130,7 @@ class LBFluid:
         if boundary._fluid is not None:
             raise ValueError("LBFluid.add: this LBBoundary belongs to a fluid already")
         if self._core is not None:
-            boundary._index = self._core.add_boundary(boundary.shape._core, boundary.velocity)
-            boundary._fluid = self._core
+            boundary._register(self._core)
         self._boundaries.append(boundary)
         return boundary
 
@@ -265,6 +263,10 @@ class LBBoundary:
         self.velocity = vector3("LBBoundary", "velocity", p["velocity"])
         self._fluid = None
         self._index = None
+
+    def _register(self, core):
+        self._index = core.add_boundary(self.shape._core, self.velocity)
+        self._fluid = core
 
     def get_force(self):
         if self._fluid is None:
