@@ -1,7 +1,13 @@
 add_library(cellflow_core STATIC
   System.cpp
+  bonded_interactions/OifGlobalForces.cpp
+  bonded_interactions/OifLocalForces.cpp
+  integrators/Langevin.cpp
   lb/LBFluid.cpp
   lb/LBParameters.cpp
+  nonbonded_interactions/NonBonded.cpp
+  oif/Mesh.cpp
+  particles/Particles.cpp
   shapes/Shape.cpp
   utils/stream_triad.cpp
 )

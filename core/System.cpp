@@ -1,5 +1,6 @@
 #include "System.hpp"
 
+#include "integrators/velocity_verlet.hpp"
 #include "utils/errors.hpp"
 
 #include <cmath>
@@ -15,9 +16,17 @@ System::System(Vector3d const &box_l, double time_step) : m_box_l(box_l) {
 
 void System::set_time_step(double dt) {
   require(std::isfinite(dt) && dt > 0., "System", "time_step", "> 0", dt);
+  double const previous = m_time_step;
   m_time_step = dt;
-  if (m_lb)
-    lb_interval(); // validates tau against the new time step
+  if (m_lb) {
+    try {
+      lb_interval(); // validates tau against the new time step
+    } catch (...) {
+      m_time_step = previous;
+      throw;
+    }
+  }
+  m_forces_valid = false;
 }
 
 int System::lb_interval() const {
@@ -46,14 +55,136 @@ void System::set_lb(std::shared_ptr<lb::LBFluid> fluid) {
       throw;
     }
   }
+  m_forces_valid = false;
+}
+
+int System::add_cell(std::shared_ptr<oif::CellType const> type, Vector3d const &origin,
+                     Eigen::Matrix3d const &rotation, double node_mass, int particle_type) {
+  require(static_cast<bool>(type), "OifCell", "cell_type", "an OifCellType", "None");
+  require(origin.allFinite(), "OifCell", "origin", "finite", origin.transpose());
+  require(rotation.allFinite() &&
+              (rotation * rotation.transpose() - Eigen::Matrix3d::Identity()).norm() < 1e-9 &&
+              rotation.determinant() > 0.,
+          "OifCell", "rotate", "a proper rotation", rotation.determinant());
+  require(std::isfinite(node_mass) && node_mass > 0., "OifCell", "particle_mass", "> 0", node_mass);
+  require(particle_type >= 0, "OifCell", "particle_type", ">= 0", particle_type);
+  int const id = n_cells();
+  int const first = m_particles.size();
+  for (auto const &node : type->mesh().nodes())
+    m_particles.add(rotation * node + origin, Vector3d::Zero(), node_mass, particle_type, id);
+  m_cells.push_back({std::move(type), first});
+  m_forces_valid = false;
+  return id;
+}
+
+oif::Cell const &System::cell(int id) const {
+  if (id < 0 || id >= n_cells())
+    require(false, "System", "cell", ("a cell id in 0.." + std::to_string(n_cells() - 1)).c_str(),
+            id);
+  return m_cells[id];
+}
+
+bonded::CellView System::cell_view(int id) const {
+  auto const &c = cell(id);
+  // The force terms only write through `force`; the const_cast is confined to
+  // this view, which compute_forces() uses on the system's own arrays.
+  auto &p = const_cast<Particles &>(m_particles);
+  return {c.type->mesh(), c.type->reference(), p.pos.data() + c.first_particle,
+          p.vel.data() + c.first_particle, p.force.data() + c.first_particle};
+}
+
+std::vector<Vector3d> System::cell_elastic_forces(int id) const {
+  auto const view = cell_view(id);
+  std::vector<Vector3d> forces(view.mesh.n_nodes(), Vector3d::Zero());
+  bonded::CellView const local{view.mesh, view.reference, view.pos, view.vel, forces.data()};
+  for (auto const &ia : cell(id).type->interactions())
+    bonded::add_forces(ia, local);
+  return forces;
+}
+
+double System::bonded_energy() const {
+  double energy = 0.;
+  for (int id = 0; id < n_cells(); ++id)
+    for (auto const &ia : m_cells[id].type->interactions())
+      energy += bonded::energy(ia, cell_view(id));
+  return energy;
+}
+
+void System::set_soft_sphere(int type1, int type2, nonbonded::SoftSphere const &ia) {
+  require(ia.range() < 0.5 * m_box_l.minCoeff(), "SoftSphere", "cutoff + offset",
+          "< half the smallest box length", ia.range());
+  m_nonbonded.set_soft_sphere(type1, type2, ia);
+  m_forces_valid = false;
+}
+
+int System::add_constraint(std::shared_ptr<shapes::Shape const> shape, int particle_type) {
+  m_forces_valid = false;
+  return m_nonbonded.add_constraint(std::move(shape), particle_type);
+}
+
+void System::set_langevin(std::optional<Langevin> thermostat) {
+  m_langevin = std::move(thermostat);
+  m_forces_valid = false;
+}
+
+void System::check_explicit_stability() const {
+  if (!m_langevin)
+    return;
+  // The friction step v -> v (1 - gamma dt/m) is unstable beyond gamma dt/m = 2.
+  for (int i = 0; i < m_particles.size(); ++i) {
+    double const ratio = m_langevin->gamma * m_time_step / m_particles.mass[i];
+    if (!(ratio < 2.)) {
+      std::ostringstream msg;
+      msg << "Langevin: gamma * time_step / mass = " << ratio << " for particle " << i << " (gamma "
+          << m_langevin->gamma << ", time_step " << m_time_step << ", mass " << m_particles.mass[i]
+          << "); the explicit friction step needs < 2";
+      throw std::invalid_argument(msg.str());
+    }
+  }
+}
+
+void System::force_calc(long long step) {
+  auto &p = m_particles;
+  for (int i = 0; i < p.size(); ++i)
+    p.force[i] = p.ext_force[i];
+  for (int id = 0; id < n_cells(); ++id) {
+    auto const view = cell_view(id);
+    for (auto const &ia : m_cells[id].type->interactions())
+      bonded::add_forces(ia, view);
+  }
+  m_nonbonded.add_forces(p, m_box_l);
+  if (m_langevin)
+    m_langevin->add_forces(p, step, m_time_step);
+  for (int i = 0; i < p.size(); ++i)
+    if (!p.force[i].allFinite()) {
+      std::ostringstream msg;
+      msg << "non-finite force on particle " << i << " (cell " << p.cell[i] << ") at step " << step
+          << "; the membrane is probably broken (time step too large?)";
+      throw SimulationError(msg.str());
+    }
+  m_forces_valid = true;
+}
+
+void System::compute_forces() {
+  force_calc(m_steps);
 }
 
 void System::integrate(long long n) {
   require(n >= 0, "Integrator.run", "steps", ">= 0", n);
   int const interval = m_lb ? lb_interval() : 1;
+  check_explicit_stability();
+  bool const particles = m_particles.size() > 0;
+  if (particles && !m_forces_valid)
+    force_calc(m_steps);
   for (long long i = 0; i < n; ++i) {
+    if (particles) {
+      integrators::propagate_vel_pos(m_particles, m_time_step);
+      force_calc(m_steps + 1);
+    }
     if (m_lb && m_steps % interval == 0)
       m_lb->step();
+    if (particles)
+      integrators::propagate_vel(m_particles, m_time_step);
     ++m_steps;
     m_time += m_time_step;
   }

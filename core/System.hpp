@@ -1,10 +1,24 @@
 /// @file The simulation state and its time loop.
+///
+/// One time step (velocity Verlet, ESPResSo's order):
+///   v += F dt/(2m); x += v dt          (v at t + dt/2, x at t + dt)
+///   F = forces(x(t+dt), v(t+dt/2))     (external, membrane, repulsion, thermostat)
+///   LB step, every tau/dt steps
+///   v += F dt/(2m)                     (v at t + dt)
 #pragma once
 
+#include "integrators/Langevin.hpp"
 #include "lb/LBFluid.hpp"
+#include "nonbonded_interactions/NonBonded.hpp"
+#include "oif/CellType.hpp"
+#include "particles/Particles.hpp"
 #include "utils/Vector.hpp"
 
+#include <Eigen/Core>
+
 #include <memory>
+#include <optional>
+#include <vector>
 
 namespace cellflow {
 
@@ -24,17 +38,56 @@ public:
   void set_lb(std::shared_ptr<lb::LBFluid> fluid);
   std::shared_ptr<lb::LBFluid> const &lb() const { return m_lb; }
 
+  // --- particles ---------------------------------------------------------------
+  Particles const &particles() const { return m_particles; }
+  /// Write access; marks the forces as out of date.
+  Particles &particles_mut() {
+    m_forces_valid = false;
+    return m_particles;
+  }
+
+  // --- cells -------------------------------------------------------------------
+  /// Places a copy of @p type: node k at rotation * mesh node k + origin, with
+  /// the given node mass and particle type. @return the new cell's id.
+  int add_cell(std::shared_ptr<oif::CellType const> type, Vector3d const &origin,
+               Eigen::Matrix3d const &rotation, double node_mass, int particle_type);
+  int n_cells() const { return static_cast<int>(m_cells.size()); }
+  oif::Cell const &cell(int id) const;
+  /// The view the membrane force terms see of cell @p id.
+  bonded::CellView cell_view(int id) const;
+  /// Membrane forces only (no external, repulsive or thermostat forces) of cell @p id.
+  std::vector<Vector3d> cell_elastic_forces(int id) const;
+  double bonded_energy() const;
+
+  // --- interactions and thermostat --------------------------------------------
+  nonbonded::NonBondedInteractions const &nonbonded() const { return m_nonbonded; }
+  /// @throws std::invalid_argument if the interaction reaches beyond half the box.
+  void set_soft_sphere(int type1, int type2, nonbonded::SoftSphere const &ia);
+  int add_constraint(std::shared_ptr<shapes::Shape const> shape, int particle_type);
+  void set_langevin(std::optional<Langevin> thermostat);
+  std::optional<Langevin> const &langevin() const { return m_langevin; }
+
+  /// Recomputes all forces at the current positions and velocities.
+  void compute_forces();
   /// Advances the system by @p n time steps; the LB fluid steps every tau/dt.
+  /// @throws SimulationError if a force becomes non-finite or cells cross.
   void integrate(long long n);
 
 private:
   int lb_interval() const;
+  void force_calc(long long step);
+  void check_explicit_stability() const;
 
   Vector3d m_box_l;
   double m_time_step;
   double m_time = 0.;
   long long m_steps = 0;
   std::shared_ptr<lb::LBFluid> m_lb;
+  Particles m_particles;
+  std::vector<oif::Cell> m_cells;
+  nonbonded::NonBondedInteractions m_nonbonded;
+  std::optional<Langevin> m_langevin;
+  bool m_forces_valid = false;
 };
 
 } // namespace cellflow

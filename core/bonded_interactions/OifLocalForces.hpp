@@ -1,0 +1,44 @@
+/// @file Local membrane elasticity of ESPResSo's object-in-fluid model, per edge.
+///
+/// For every edge b-c with wings a and d (triangles (a, b, c) and (c, b, d)):
+///  - stretching: lambda = L/L0, L = |b - c|,
+///      F_b = -(ks kappa(lambda) + kslin) (L - L0) (b - c)/L,   F_c = -F_b,
+///    with the neo-Hookean factor kappa = (lambda^0.5 + lambda^-2.5)/(lambda + lambda^-3)
+///    (the paper's eq. 4). Energy: ks L0^2 int_1^lambda kappa(s)(s - 1) ds + kslin (L-L0)^2/2.
+///    ks, kslin: force/length (mN/m in the paper's units);
+///  - bending: E = kb (phi - phi0)^2 / 2 with phi the dihedral_angle(); the forces
+///    are its exact gradient (ESPResSo >= 4.1.3), so they carry no net force or
+///    torque. kb: energy (force x length);
+///  - local area: for each of the two triangles (area A, reference A0, centroid T,
+///    m_i = T - P_i), F_i = kal (A - A0) m_i / (3 sum_j |m_j|^2). Every triangle
+///    is visited from its three edges, so it gets kal (A - A0) m_i / sum |m_j|^2
+///    in total. Not an exact gradient: it pulls the nodes toward (or pushes them
+///    away from) the centroid. kal: force/length;
+///  - membrane viscosity: F_b = kvisc [(b - c).(v_c - v_b)/|b - c|^2] (b - c),
+///    F_c = -F_b (dissipative). kvisc: force x time/length.
+#pragma once
+
+#include "bonded_interactions/CellView.hpp"
+
+namespace cellflow::bonded {
+
+struct OifLocalForces {
+  /// @throws std::invalid_argument for a negative or non-finite modulus, or
+  ///         when both ks and kslin are > 0 (they are alternatives).
+  OifLocalForces(double ks, double kslin, double kb, double kal, double kvisc);
+
+  void add_forces(CellView const &cell) const;
+  /// Energy of the conservative terms (stretching, bending) plus, for
+  /// monitoring, the local-area penalty kal sum (A - A0)^2/(2 A0), which is
+  /// not the potential of the local-area force.
+  double energy(CellView const &cell) const;
+
+  /// The neo-Hookean factor kappa(lambda) of the paper's eq. (4).
+  static double neo_hookean_kappa(double lambda);
+  /// int_1^lambda kappa(s) (s - 1) ds (stretching energy per ks L0^2).
+  static double neo_hookean_energy(double lambda);
+
+  double ks, kslin, kb, kal, kvisc;
+};
+
+} // namespace cellflow::bonded

@@ -1,0 +1,27 @@
+/// @file Langevin thermostat for runs without a fluid (ESPResSo's set_langevin).
+///
+/// F = -gamma v + sqrt(2 gamma kT / dt) xi, xi standard normal, evaluated in the
+/// force calculation with v(t + dt/2) like ESPResSo. The noise is counter-based
+/// (a hash of seed, step, particle and component), so a run is reproducible and a
+/// restarted run draws the same numbers as an uninterrupted one.
+#pragma once
+
+#include "particles/Particles.hpp"
+
+#include <cstdint>
+
+namespace cellflow {
+
+struct Langevin {
+  /// @throws std::invalid_argument for kT < 0 or gamma <= 0.
+  Langevin(double kT, double gamma, std::uint64_t seed);
+
+  void add_forces(Particles &p, long long step, double dt) const;
+  /// Standard normal number for (step, particle, component); for the tests.
+  double gaussian(long long step, int particle, int component) const;
+
+  double kT, gamma;
+  std::uint64_t seed;
+};
+
+} // namespace cellflow

@@ -1,0 +1,67 @@
+/// @file Short-range repulsion: particle pairs by type (cell list, O(N)) and
+/// particles against constraint shapes (walls, tubes, obstacles).
+///
+/// Nodes of the same cell never interact here (their membrane forces keep them
+/// apart); nodes of different cells, and free particles, do. A pair closer than
+/// the offset, or a particle on the solid side of a constraint, stops the run
+/// with a SimulationError instead of letting the cells cross silently.
+#pragma once
+
+#include "nonbonded_interactions/SoftSphere.hpp"
+#include "particles/Particles.hpp"
+#include "utils/Vector.hpp"
+
+#include <map>
+#include <memory>
+#include <optional>
+#include <utility>
+#include <vector>
+
+namespace cellflow::shapes {
+class Shape;
+}
+
+namespace cellflow::nonbonded {
+
+struct Constraint {
+  std::shared_ptr<shapes::Shape const> shape;
+  int particle_type; ///< the type whose pair interaction with a node applies
+};
+
+class NonBondedInteractions {
+public:
+  /// Sets (or replaces) the soft-sphere interaction between two particle types.
+  void set_soft_sphere(int type1, int type2, SoftSphere const &ia);
+  void remove(int type1, int type2);
+  std::optional<SoftSphere> soft_sphere(int type1, int type2) const;
+
+  int add_constraint(std::shared_ptr<shapes::Shape const> shape, int particle_type);
+  std::vector<Constraint> const &constraints() const { return m_constraints; }
+  /// Total force each constraint received from the particles in the last step.
+  std::vector<Vector3d> const &constraint_forces() const { return m_constraint_forces; }
+
+  /// Adds the repulsive forces to p.force; positions are folded into @p box.
+  /// @throws SimulationError on overlap or wall penetration.
+  void add_forces(Particles &p, Vector3d const &box);
+  double energy(Particles const &p, Vector3d const &box) const;
+  /// Largest centre distance over all pair interactions (0 without any).
+  double max_pair_range() const;
+
+private:
+  static std::pair<int, int> key(int t1, int t2) { return std::minmax(t1, t2); }
+  SoftSphere const *find(int t1, int t2) const;
+  /// Calls f(i, j, d) for every particle pair closer than @p range, with d the
+  /// minimum-image vector from j to i.
+  template <typename F>
+  void for_each_pair(Particles const &p, Vector3d const &box, double range, F f) const;
+  template <typename F>
+  void for_each_wall_contact(Particles const &p, Vector3d const &box, F f) const;
+
+  std::map<std::pair<int, int>, SoftSphere> m_pairs;
+  std::vector<Constraint> m_constraints;
+  std::vector<Vector3d> m_constraint_forces;
+  // cell-list buffers reused every step
+  mutable std::vector<int> m_cell_start, m_cell_particles;
+};
+
+} // namespace cellflow::nonbonded

@@ -1,0 +1,38 @@
+/// @file Point particles (membrane nodes) stored as a structure of arrays.
+///
+/// A particle's id is its index. All particles are local for now; a domain
+/// decomposition would keep this store per rank, append ghost copies after
+/// the n_local() owned ones and add a global-id map, without changing the
+/// force loops, which run over index ranges.
+#pragma once
+
+#include "utils/Vector.hpp"
+
+#include <cstdint>
+#include <vector>
+
+namespace cellflow {
+
+struct Particles {
+  /// Adds one particle, returns its id.
+  /// @throws std::invalid_argument for a non-positive mass or a negative type.
+  int add(Vector3d const &pos, Vector3d const &vel, double mass, int type, int cell = -1);
+
+  int size() const { return static_cast<int>(pos.size()); }
+  int n_local() const { return size(); }
+  /// True when coordinate @p dim of particle @p i is held fixed (ESPResSo's fix).
+  bool fixed(int i, int dim) const { return (fix[i] >> dim) & 1u; }
+  /// Throws std::invalid_argument naming the parameter if @p id is not a particle.
+  void check_id(int id, char const *what) const;
+
+  std::vector<Vector3d> pos;       ///< position, not folded into the box
+  std::vector<Vector3d> vel;       ///< velocity
+  std::vector<Vector3d> force;     ///< total force of the last force calculation
+  std::vector<Vector3d> ext_force; ///< constant external force
+  std::vector<double> mass;
+  std::vector<int> type;         ///< selects non-bonded interactions
+  std::vector<int> cell;         ///< id of the cell the particle belongs to, -1 for none
+  std::vector<std::uint8_t> fix; ///< bit k set: coordinate k is fixed
+};
+
+} // namespace cellflow

@@ -1,0 +1,203 @@
+// Membrane force terms: force = -grad(energy) for the conservative terms,
+// hand-computed values for the area terms, no net force or torque.
+#include "bonded_interactions/BondedInteraction.hpp"
+#include "mesh_fixtures.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <random>
+
+using namespace cellflow;
+using namespace cellflow::bonded;
+
+namespace {
+
+/// A geodesic sphere as reference and a randomly deformed, moving copy of it.
+struct Deformed {
+  explicit Deformed(double amplitude, int levels = 2)
+      : data(test::icosphere(levels, 4.)), mesh(data.nodes, data.triangles),
+        reference(reference_geometry(mesh, mesh.nodes().data())) {
+    std::mt19937 rng(42);
+    std::uniform_real_distribution<double> u(-1., 1.);
+    for (auto const &x : mesh.nodes()) {
+      pos.push_back(x * 1.05 + amplitude * Vector3d(u(rng), u(rng), u(rng)));
+      vel.emplace_back(u(rng), u(rng), u(rng));
+    }
+    force.assign(pos.size(), Vector3d::Zero());
+  }
+  CellView view() { return {mesh, reference, pos.data(), vel.data(), force.data()}; }
+  std::vector<Vector3d> forces(BondedInteraction const &ia) {
+    std::fill(force.begin(), force.end(), Vector3d::Zero());
+    add_forces(ia, view());
+    return force;
+  }
+
+  test::MeshData data;
+  oif::Mesh mesh;
+  MeshReference reference;
+  std::vector<Vector3d> pos, vel, force;
+};
+
+/// Largest deviation between F and the central-difference -grad E, relative to max |F|.
+double gradient_error(Deformed &cell, BondedInteraction const &ia) {
+  auto const f = cell.forces(ia);
+  double const h = 1e-6;
+  double fmax = 0., err = 0.;
+  for (std::size_t i = 0; i < cell.pos.size(); ++i)
+    for (int d = 0; d < 3; ++d) {
+      double const x0 = cell.pos[i][d];
+      cell.pos[i][d] = x0 + h;
+      double const ep = energy(ia, cell.view());
+      cell.pos[i][d] = x0 - h;
+      double const em = energy(ia, cell.view());
+      cell.pos[i][d] = x0;
+      err = std::max(err, std::abs(f[i][d] + (ep - em) / (2. * h)));
+      fmax = std::max(fmax, std::abs(f[i][d]));
+    }
+  EXPECT_GT(fmax, 1e-3) << "the test needs non-zero forces";
+  return err / fmax;
+}
+
+void expect_no_net_force_or_torque(Deformed &cell, BondedInteraction const &ia) {
+  auto const f = cell.forces(ia);
+  Vector3d total = Vector3d::Zero(), torque = Vector3d::Zero();
+  double fsum = 0.;
+  for (std::size_t i = 0; i < f.size(); ++i) {
+    total += f[i];
+    torque += cell.pos[i].cross(f[i]);
+    fsum += f[i].norm();
+  }
+  ASSERT_GT(fsum, 1e-3);
+  // round-off of sums of O(fsum) terms; lever arm ~ 4
+  EXPECT_LT(total.norm(), 1e-12 * fsum);
+  EXPECT_LT(torque.norm(), 4e-12 * fsum);
+}
+
+} // namespace
+
+TEST(OifLocalForces, RejectsBadModuli) {
+  EXPECT_THROW(OifLocalForces(-1., 0., 0., 0., 0.), std::invalid_argument);
+  EXPECT_THROW(OifLocalForces(1., 1., 0., 0., 0.), std::invalid_argument);
+  EXPECT_THROW(OifLocalForces(0., 0., std::nan(""), 0., 0.), std::invalid_argument);
+  EXPECT_THROW(OifGlobalForces(0., -1.), std::invalid_argument);
+}
+
+TEST(OifLocalForces, NeoHookeanFactor) {
+  EXPECT_DOUBLE_EQ(OifLocalForces::neo_hookean_kappa(1.), 1.);
+  // (sqrt(2) + 2^-2.5) / (2 + 1/8)
+  EXPECT_NEAR(OifLocalForces::neo_hookean_kappa(2.), (std::sqrt(2.) + std::pow(2., -2.5)) / 2.125,
+              1e-15);
+  // small strains: E ~ (lambda-1)^2/2
+  EXPECT_NEAR(OifLocalForces::neo_hookean_energy(1.01), 0.5e-4, 1e-6);
+}
+
+TEST(OifLocalForces, ReferenceShapeHasNoForces) {
+  Deformed cell(0.);
+  cell.pos = cell.mesh.nodes();
+  for (auto const &ia : {BondedInteraction(OifLocalForces(1., 0., 0.5, 0.2, 0.)),
+                         BondedInteraction(OifGlobalForces(5., 10.))}) {
+    auto const f = cell.forces(ia);
+    for (auto const &fi : f)
+      EXPECT_LT(fi.norm(), 1e-12);
+  }
+}
+
+// Central differences with h = 1e-6: truncation ~h^2 |E'''| ~ 1e-12, round-off
+// ~ 1e-16 E / h ~ 1e-9 relative; 1e-6 leaves room and still catches a wrong
+// sign, factor or missing term (those give O(1) errors).
+TEST(OifLocalForces, StretchingIsMinusGradient) {
+  Deformed cell(0.15);
+  EXPECT_LT(gradient_error(cell, OifLocalForces(1., 0., 0., 0., 0.)), 1e-6);
+  EXPECT_LT(gradient_error(cell, OifLocalForces(0., 0.7, 0., 0., 0.)), 1e-6);
+}
+
+TEST(OifLocalForces, BendingIsMinusGradient) {
+  Deformed cell(0.15);
+  EXPECT_LT(gradient_error(cell, OifLocalForces(0., 0., 0.5, 0., 0.)), 1e-6);
+}
+
+TEST(OifGlobalForces, VolumeIsMinusGradient) {
+  Deformed cell(0.15);
+  EXPECT_LT(gradient_error(cell, OifGlobalForces(0., 10.)), 1e-6);
+}
+
+TEST(OifForces, NoNetForceOrTorque) {
+  Deformed cell(0.3);
+  expect_no_net_force_or_torque(cell, OifLocalForces(1., 0., 0., 0., 0.));
+  expect_no_net_force_or_torque(cell, OifLocalForces(0., 0., 0.5, 0., 0.));
+  expect_no_net_force_or_torque(cell, OifLocalForces(0., 0., 0., 0.2, 0.));
+  expect_no_net_force_or_torque(cell, OifLocalForces(0., 0., 0., 0., 1.5));
+  expect_no_net_force_or_torque(cell, OifGlobalForces(5., 0.));
+  expect_no_net_force_or_torque(cell, OifGlobalForces(0., 10.));
+}
+
+// Regular tetrahedron of edge s0 inflated to edge s: by symmetry each node gets
+// a radial force. Local area: sum over its 3 faces of kal (A - A0) m / sum|m|^2
+// with A = sqrt(3)/4 s^2, |m| = s/sqrt(3), sum of the three m = -8/3 P and
+// |P| = s sqrt(3/8): |F| = kal (s^2 - s0^2) / (sqrt(2) s), pointing inward.
+// Global area: |F| = kag s (s^2 - s0^2) / (sqrt(2) s0^2).
+TEST(OifAreaForces, TetrahedronByHand) {
+  double const s0 = 1., s = 1.2, kal = 0.3, kag = 2.;
+  auto const ref = test::tetrahedron(s0);
+  oif::Mesh const mesh(ref.nodes, ref.triangles);
+  auto const reference = reference_geometry(mesh, mesh.nodes().data());
+  auto pos = test::tetrahedron(s).nodes;
+  std::vector<Vector3d> vel(4, Vector3d::Zero()), force(4, Vector3d::Zero());
+  CellView const view{mesh, reference, pos.data(), vel.data(), force.data()};
+
+  OifLocalForces(0., 0., 0., kal, 0.).add_forces(view);
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_NEAR(force[i].norm(), kal * (s * s - s0 * s0) / (std::sqrt(2.) * s), 1e-14);
+    EXPECT_NEAR(force[i].normalized().dot(pos[i].normalized()), -1., 1e-14);
+  }
+  std::fill(force.begin(), force.end(), Vector3d::Zero());
+  OifGlobalForces(kag, 0.).add_forces(view);
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_NEAR(force[i].norm(), kag * s * (s * s - s0 * s0) / (std::sqrt(2.) * s0 * s0), 1e-14);
+    EXPECT_NEAR(force[i].normalized().dot(pos[i].normalized()), -1., 1e-14);
+  }
+}
+
+// The area forces are not gradients, but they must drive the area back: the
+// rate of change of the area under the force direction, sum F . dA/dx, has the
+// sign of A0 - A (checked for an inflated and a deflated deformed sphere).
+TEST(OifAreaForces, RestoreTheArea) {
+  for (double scale : {1.1, 0.9}) {
+    Deformed cell(0.05);
+    for (auto &x : cell.pos)
+      x *= scale / 1.05;
+    double const s = surface_volume(cell.view()).surface;
+    double const ds = s - cell.reference.surface;
+    ASSERT_GT(std::abs(ds), 0.01 * s);
+    for (auto const &ia : {BondedInteraction(OifLocalForces(0., 0., 0., 0.2, 0.)),
+                           BondedInteraction(OifGlobalForces(5., 0.))}) {
+      auto const f = cell.forces(ia);
+      // dS along the force direction, by a small step x -> x + eps F
+      double const eps = 1e-6;
+      auto pos = cell.pos;
+      for (std::size_t i = 0; i < pos.size(); ++i)
+        cell.pos[i] += eps * f[i];
+      double const s_after = surface_volume(cell.view()).surface;
+      cell.pos = pos;
+      EXPECT_LT((s_after - s) * ds, 0.) << "scale " << scale;
+    }
+  }
+}
+
+TEST(OifLocalForces, MembraneViscosityDampsRelativeMotion) {
+  // two nodes moving apart along their edge feel forces that pull them together
+  Deformed cell(0.);
+  cell.pos = cell.mesh.nodes();
+  std::fill(cell.vel.begin(), cell.vel.end(), Vector3d::Zero());
+  auto const &e = cell.mesh.edges()[0];
+  Vector3d const bc = cell.pos[e.b] - cell.pos[e.c];
+  cell.vel[e.b] = 0.5 * bc;
+  auto const f = cell.forces(OifLocalForces(0., 0., 0., 0., 2.));
+  // c and its other neighbours are at rest, so c only feels edge b-c:
+  // F_c = -kvisc [(b-c).(v_c - v_b)/|b-c|^2] (b-c) = +2 * 0.5 (b - c)
+  EXPECT_LT((f[e.c] - 1.0 * bc).norm(), 1e-14);
+  // b is pulled back by all its edges
+  EXPECT_LT(f[e.b].dot(cell.vel[e.b]), 0.);
+}

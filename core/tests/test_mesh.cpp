@@ -1,0 +1,122 @@
+// Mesh validation and orientation.
+#include "mesh_fixtures.hpp"
+#include "oif/Mesh.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <set>
+
+using namespace cellflow;
+using namespace cellflow::oif;
+
+namespace {
+std::string first_problem(test::MeshData const &m) {
+  auto const problems = check_mesh(m.nodes, m.triangles);
+  return problems.empty() ? std::string() : problems.front().message;
+}
+bool contains(std::string const &s, char const *part) {
+  return s.find(part) != std::string::npos;
+}
+} // namespace
+
+TEST(Mesh, ValidMeshesHaveNoProblems) {
+  EXPECT_EQ(first_problem(test::tetrahedron(1.)), "");
+  auto const sphere = test::icosphere(2, 4.);
+  EXPECT_EQ(sphere.nodes.size(), 162u);
+  EXPECT_EQ(first_problem(sphere), "");
+  Mesh const mesh(sphere.nodes, sphere.triangles);
+  EXPECT_EQ(mesh.edges().size(), 480u); // E = 3F/2
+}
+
+TEST(Mesh, EdgesKnowTheirWings) {
+  auto const m = test::icosphere(1, 1.);
+  Mesh const mesh(m.nodes, m.triangles);
+  // (a, b, c) and (c, b, d) must be triangles of the mesh in cyclic order
+  auto has = [&](int i, int j, int k) {
+    return std::any_of(m.triangles.begin(), m.triangles.end(), [&](Triangle const &t) {
+      for (int r = 0; r < 3; ++r)
+        if (t[r] == i && t[(r + 1) % 3] == j && t[(r + 2) % 3] == k)
+          return true;
+      return false;
+    });
+  };
+  std::set<std::pair<int, int>> seen;
+  for (auto const &e : mesh.edges()) {
+    EXPECT_TRUE(has(e.a, e.b, e.c));
+    EXPECT_TRUE(has(e.c, e.b, e.d));
+    EXPECT_TRUE(seen.insert(std::minmax(e.b, e.c)).second);
+  }
+}
+
+TEST(Mesh, EachDefectIsNamed) {
+  auto m = test::icosphere(1, 1.);
+  auto broken = m;
+  broken.triangles.pop_back();
+  EXPECT_TRUE(contains(first_problem(broken), "open"));
+
+  broken = m;
+  broken.triangles[3][1] = 99;
+  EXPECT_TRUE(contains(first_problem(broken), "out of range"));
+  EXPECT_EQ(check_mesh(broken.nodes, broken.triangles).front().triangle, 3);
+
+  broken = m;
+  broken.triangles[5][2] = broken.triangles[5][0];
+  EXPECT_TRUE(contains(first_problem(broken), "repeats a node"));
+
+  broken = m;
+  broken.nodes[m.triangles[0][0]] = broken.nodes[m.triangles[0][1]];
+  EXPECT_TRUE(contains(first_problem(broken), "degenerate"));
+
+  broken = m;
+  broken.triangles.push_back(broken.triangles[7]);
+  EXPECT_TRUE(contains(first_problem(broken), "duplicates triangle 7"));
+
+  broken = m;
+  std::swap(broken.triangles[4][1], broken.triangles[4][2]);
+  EXPECT_TRUE(contains(first_problem(broken), "inconsistent orientation"));
+
+  broken = m;
+  for (auto &t : broken.triangles)
+    std::swap(t[1], t[2]);
+  EXPECT_TRUE(contains(first_problem(broken), "inward"));
+
+  broken = m;
+  broken.nodes.emplace_back(5., 5., 5.);
+  EXPECT_TRUE(contains(first_problem(broken), "belongs to no triangle"));
+
+  broken = m;
+  auto const tet = test::tetrahedron(0.5);
+  int const offset = static_cast<int>(broken.nodes.size());
+  for (auto const &x : tet.nodes)
+    broken.nodes.push_back(x + Vector3d(5, 0, 0));
+  for (auto t : tet.triangles)
+    broken.triangles.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
+  EXPECT_TRUE(contains(first_problem(broken), "2 separate pieces"));
+
+  broken = m;
+  broken.nodes[0][1] = std::nan("");
+  EXPECT_TRUE(contains(first_problem(broken), "non-finite"));
+
+  EXPECT_THROW(Mesh(broken.nodes, broken.triangles), std::invalid_argument);
+}
+
+TEST(Mesh, OrientOutwardRepairsFlippedAndInwardTriangles) {
+  auto const m = test::icosphere(1, 1.);
+  auto flipped = m.triangles;
+  std::swap(flipped[4][1], flipped[4][2]);
+  std::swap(flipped[11][0], flipped[11][1]);
+  EXPECT_EQ(orient_outward(m.nodes, flipped), 2);
+  EXPECT_TRUE(check_mesh(m.nodes, flipped).empty());
+
+  auto inward = m.triangles;
+  for (auto &t : inward)
+    std::swap(t[1], t[2]);
+  EXPECT_EQ(orient_outward(m.nodes, inward), static_cast<int>(inward.size()));
+  EXPECT_TRUE(check_mesh(m.nodes, inward).empty());
+  EXPECT_GT(signed_volume(m.nodes, inward), 0.);
+
+  auto open = m.triangles;
+  open.pop_back();
+  EXPECT_THROW(orient_outward(m.nodes, open), std::invalid_argument);
+}
