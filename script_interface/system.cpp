@@ -12,8 +12,8 @@ namespace py = pybind11;
 namespace cellflow::bindings {
 
 void bind_system(py::module_ &m) {
-  py::class_<System, std::shared_ptr<System>>(m, "System")
-      .def(py::init<Vector3d const &, double>(), py::arg("box_l"), py::arg("time_step"))
+  py::class_<System, std::shared_ptr<System>> system(m, "System");
+  system.def(py::init<Vector3d const &, double>(), py::arg("box_l"), py::arg("time_step"))
       .def_property_readonly("box_l", &System::box_l)
       .def_property("time_step", &System::time_step, &System::set_time_step)
       .def_property_readonly("time", &System::time)
@@ -21,6 +21,8 @@ void bind_system(py::module_ &m) {
       .def_property("lb", &System::lb, &System::set_lb)
       .def("integrate", &System::integrate, py::arg("steps"),
            py::call_guard<py::gil_scoped_release>());
+  bind_particles(m, system);
+  bind_oif(m, system);
   m.def("stream_triad_bandwidth", &utils::stream_triad_bandwidth, py::arg("n"), py::arg("repeats"),
         py::call_guard<py::gil_scoped_release>(),
         "Memory bandwidth in bytes/s of a STREAM triad (for the benchmarks)");

@@ -25,7 +25,9 @@ OifLocalForces::OifLocalForces(double ks_, double kslin_, double kb_, double kal
 }
 
 double OifLocalForces::neo_hookean_kappa(double lambda) {
-  return (std::sqrt(lambda) + std::pow(lambda, -2.5)) / (lambda + std::pow(lambda, -3.));
+  // lambda^-2.5 = 1/(lambda^2 sqrt(lambda)), lambda^-3 = 1/lambda^3: no pow() in the edge loop
+  double const root = std::sqrt(lambda), l2 = lambda * lambda;
+  return (root + 1. / (l2 * root)) / (lambda + 1. / (l2 * lambda));
 }
 
 double OifLocalForces::neo_hookean_energy(double lambda) {

@@ -82,10 +82,15 @@ template <typename F>
 void NonBondedInteractions::for_each_pair(Particles const &p, Vector3d const &box, double range,
                                           F f) const {
   int const n = p.size();
+  // Cells at least `range` wide, but not many more cells than particles (a
+  // 200 um box with 1 um cells would otherwise be 8 million mostly empty cells).
   std::array<int, 3> nc;
   for (int d = 0; d < 3; ++d)
     nc[d] = std::max(1, static_cast<int>(box[d] / range));
-  int const ncells = nc[0] * nc[1] * nc[2];
+  double const excess = static_cast<double>(nc[0]) * nc[1] * nc[2] / (2. * n + 27.);
+  if (excess > 1.)
+    for (int d = 0; d < 3; ++d)
+      nc[d] = std::max(1, static_cast<int>(nc[d] / std::cbrt(excess)));
   auto cell_of = [&](Vector3d const &x) {
     Vector3d const u = fold(x, box);
     std::array<int, 3> c;
@@ -93,50 +98,50 @@ void NonBondedInteractions::for_each_pair(Particles const &p, Vector3d const &bo
       c[d] = std::min(nc[d] - 1, static_cast<int>(u[d] / box[d] * nc[d]));
     return c;
   };
-  auto flat = [&](std::array<int, 3> const &c) { return (c[0] * nc[1] + c[1]) * nc[2] + c[2]; };
+  auto flat = [&](int x, int y, int z) { return (x * nc[1] + y) * nc[2] + z; };
   // counting sort of the particles into the cells
+  int const ncells = nc[0] * nc[1] * nc[2];
   m_cell_start.assign(ncells + 1, 0);
-  std::vector<int> cell_index(n);
+  m_cell_coords.resize(n);
   for (int i = 0; i < n; ++i) {
-    cell_index[i] = flat(cell_of(p.pos[i]));
-    ++m_cell_start[cell_index[i] + 1];
+    m_cell_coords[i] = cell_of(p.pos[i]);
+    auto const &c = m_cell_coords[i];
+    ++m_cell_start[flat(c[0], c[1], c[2]) + 1];
   }
   for (int c = 0; c < ncells; ++c)
     m_cell_start[c + 1] += m_cell_start[c];
   m_cell_particles.resize(n);
-  std::vector<int> fill(m_cell_start.begin(), m_cell_start.end() - 1);
-  for (int i = 0; i < n; ++i)
-    m_cell_particles[fill[cell_index[i]]++] = i;
+  m_cell_fill.assign(m_cell_start.begin(), m_cell_start.end() - 1);
+  for (int i = 0; i < n; ++i) {
+    auto const &c = m_cell_coords[i];
+    m_cell_particles[m_cell_fill[flat(c[0], c[1], c[2])]++] = i;
+  }
+  // Neighbour offsets without repeats: {-1, 0, 1}, or {0, 1} / {0} for 2 / 1 cells.
+  std::array<std::vector<int>, 3> offsets;
+  for (int d = 0; d < 3; ++d)
+    offsets[d] = nc[d] >= 3 ? std::vector<int>{-1, 0, 1}
+                            : (nc[d] == 2 ? std::vector<int>{0, 1} : std::vector<int>{0});
 
   double const range2 = range * range;
-  std::vector<int> neighbours;
-  for (int cx = 0; cx < nc[0]; ++cx)
-    for (int cy = 0; cy < nc[1]; ++cy)
-      for (int cz = 0; cz < nc[2]; ++cz) {
-        neighbours.clear();
-        for (int dx = -1; dx <= 1; ++dx)
-          for (int dy = -1; dy <= 1; ++dy)
-            for (int dz = -1; dz <= 1; ++dz)
-              neighbours.push_back(flat({(cx + dx + nc[0]) % nc[0], (cy + dy + nc[1]) % nc[1],
-                                         (cz + dz + nc[2]) % nc[2]}));
-        std::sort(neighbours.begin(), neighbours.end());
-        neighbours.erase(std::unique(neighbours.begin(), neighbours.end()), neighbours.end());
-        int const c = flat({cx, cy, cz});
-        for (int a = m_cell_start[c]; a < m_cell_start[c + 1]; ++a) {
-          int const i = m_cell_particles[a];
-          for (int nb : neighbours)
-            for (int b = m_cell_start[nb]; b < m_cell_start[nb + 1]; ++b) {
-              int const j = m_cell_particles[b];
-              if (j <= i || (p.cell[i] >= 0 && p.cell[i] == p.cell[j]))
-                continue;
-              Vector3d dist = p.pos[i] - p.pos[j];
-              for (int d = 0; d < 3; ++d)
-                dist[d] -= box[d] * std::round(dist[d] / box[d]);
-              if (dist.squaredNorm() < range2)
-                f(i, j, dist);
-            }
+  for (int i = 0; i < n; ++i) {
+    auto const &ci = m_cell_coords[i];
+    for (int dx : offsets[0])
+      for (int dy : offsets[1])
+        for (int dz : offsets[2]) {
+          int const c = flat((ci[0] + dx + nc[0]) % nc[0], (ci[1] + dy + nc[1]) % nc[1],
+                             (ci[2] + dz + nc[2]) % nc[2]);
+          for (int b = m_cell_start[c]; b < m_cell_start[c + 1]; ++b) {
+            int const j = m_cell_particles[b];
+            if (j <= i || (p.cell[i] >= 0 && p.cell[i] == p.cell[j]))
+              continue;
+            Vector3d dist = p.pos[i] - p.pos[j];
+            for (int d = 0; d < 3; ++d)
+              dist[d] -= box[d] * std::round(dist[d] / box[d]);
+            if (dist.squaredNorm() < range2)
+              f(i, j, dist);
+          }
         }
-      }
+  }
 }
 
 template <typename F>

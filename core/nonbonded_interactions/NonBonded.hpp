@@ -11,6 +11,7 @@
 #include "particles/Particles.hpp"
 #include "utils/Vector.hpp"
 
+#include <array>
 #include <map>
 #include <memory>
 #include <optional>
@@ -61,7 +62,8 @@ private:
   std::vector<Constraint> m_constraints;
   std::vector<Vector3d> m_constraint_forces;
   // cell-list buffers reused every step
-  mutable std::vector<int> m_cell_start, m_cell_particles;
+  mutable std::vector<int> m_cell_start, m_cell_particles, m_cell_fill;
+  mutable std::vector<std::array<int, 3>> m_cell_coords;
 };
 
 } // namespace cellflow::nonbonded

@@ -139,7 +139,7 @@ std::vector<MeshProblem> check(std::vector<Vector3d> const &nodes,
       orientation->push_back({"inconsistent orientation: triangles " + std::to_string(e.tri) +
                                   " and " + std::to_string(he[first + 1].tri) + " both run " +
                                   edge + " in the same direction",
-                              he[first + 1].tri});
+                              he[first + 1].tri, -1, true});
   });
 
   std::vector<char> used(n, 0);
@@ -162,7 +162,8 @@ std::vector<MeshProblem> check(std::vector<Vector3d> const &nodes,
                         " separate pieces; one cell must be one connected surface"});
   if (problems.empty() && orientation && orientation->empty() &&
       !(signed_volume(nodes, triangles) > 0.))
-    orientation->push_back({"the triangles are oriented inward (negative signed volume)"});
+    orientation->push_back(
+        {"the triangles are oriented inward (negative signed volume)", -1, -1, true});
   return problems;
 }
 

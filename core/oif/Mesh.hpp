@@ -28,6 +28,7 @@ struct MeshProblem {
   std::string message;
   int triangle = -1;
   int node = -1;
+  bool orientation = false; ///< orient_outward() can repair it
 };
 
 /// Every defect of a surface mesh: too few nodes or triangles, indices out of

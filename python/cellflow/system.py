@@ -8,6 +8,9 @@ import numpy as np
 from . import _cellflow
 from ._params import parse, vector3, real, integer
 from .lb import LBFluid
+from .particles import ParticleList
+from .thermostat import Thermostat
+from .interactions import NonBondedInteractions, Constraints
 
 
 class System:
@@ -27,6 +30,11 @@ class System:
                                       real("System", "time_step", p["time_step"]))
         self._lb = None
         self.integrator = Integrator(self)
+        self.part = ParticleList(self)
+        self.thermostat = Thermostat(self)
+        self.non_bonded_inter = NonBondedInteractions(self)
+        self.constraints = Constraints(self)
+        self.cells = []  # the OifCell objects, indexed by cell id
 
     @property
     def box_l(self):
@@ -44,6 +52,14 @@ class System:
     def time(self):
         """Simulated time."""
         return self._core.time
+
+    def analysis_energy(self):
+        """Energies: ``bonded`` (membrane), ``nonbonded`` (repulsion), ``kinetic``."""
+        core = self._core
+        parts = self.part.all()
+        kinetic = 0.5 * float(np.sum(parts.mass[:, None] * parts.v ** 2)) if len(parts) else 0.0
+        return {"bonded": core.bonded_energy(), "nonbonded": core.nonbonded_energy(),
+                "kinetic": kinetic}
 
     @property
     def lb(self):

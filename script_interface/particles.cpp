@@ -1,0 +1,143 @@
+// Particles, thermostat and short-range repulsion of a System.
+#include "bindings.hpp"
+
+#include "System.hpp"
+#include "shapes/Shape.hpp"
+
+#include <pybind11/eigen.h>
+#include <pybind11/stl.h>
+
+namespace py = pybind11;
+
+namespace cellflow::bindings {
+
+namespace {
+using Rows3 = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+using Ids = std::vector<int>;
+
+void check_ids(System const &s, Ids const &ids) {
+  for (int id : ids)
+    s.particles().check_id(id, "id");
+}
+
+void check_rows(Ids const &ids, Eigen::Index rows, char const *name) {
+  if (rows != static_cast<Eigen::Index>(ids.size()))
+    throw std::invalid_argument(std::string("Particles: '") + name +
+                                "' must have one row per particle (" + std::to_string(ids.size()) +
+                                "), got " + std::to_string(rows));
+}
+
+/// Getter and setter of a per-particle 3-vector field.
+template <std::vector<Vector3d> Particles::*Field>
+void def_vector_field(py::class_<System, std::shared_ptr<System>> &c, char const *name) {
+  c.def((std::string("get_") + name).c_str(), [](System const &s, Ids const &ids) {
+    check_ids(s, ids);
+    Rows3 out(ids.size(), 3);
+    for (std::size_t k = 0; k < ids.size(); ++k)
+      out.row(k) = (s.particles().*Field)[ids[k]].transpose();
+    return out;
+  });
+  c.def((std::string("set_") + name).c_str(), [name](System &s, Ids const &ids, Rows3 const &v) {
+    check_ids(s, ids);
+    check_rows(ids, v.rows(), name);
+    if (!v.allFinite())
+      throw std::invalid_argument(std::string("Particles: '") + name + "' must be finite");
+    auto &p = s.particles_mut();
+    for (std::size_t k = 0; k < ids.size(); ++k)
+      (p.*Field)[ids[k]] = v.row(k).transpose();
+  });
+}
+} // namespace
+
+void bind_particles(py::module_ &m, py::class_<System, std::shared_ptr<System>> &c) {
+  c.def_property_readonly("n_particles", [](System const &s) { return s.particles().size(); })
+      .def(
+          "add_particles",
+          [](System &s, Rows3 const &pos, Rows3 const &vel, std::vector<double> const &mass,
+             std::vector<int> const &type) {
+            auto const n = static_cast<std::size_t>(pos.rows());
+            if (vel.rows() != pos.rows() || mass.size() != n || type.size() != n)
+              throw std::invalid_argument(
+                  "Particles: pos, v, mass and type need one entry per particle");
+            auto &p = s.particles_mut();
+            int const first = p.size();
+            for (std::size_t k = 0; k < n; ++k)
+              p.add(pos.row(k).transpose(), vel.row(k).transpose(), mass[k], type[k]);
+            return first;
+          },
+          py::arg("pos"), py::arg("v"), py::arg("mass"), py::arg("type"))
+      .def("get_mass",
+           [](System const &s, Ids const &ids) {
+             check_ids(s, ids);
+             std::vector<double> out;
+             for (int id : ids)
+               out.push_back(s.particles().mass[id]);
+             return out;
+           })
+      .def("set_mass",
+           [](System &s, Ids const &ids, std::vector<double> const &mass) {
+             check_ids(s, ids);
+             check_rows(ids, static_cast<Eigen::Index>(mass.size()), "mass");
+             for (double value : mass)
+               require(std::isfinite(value) && value > 0., "Particles", "mass", "> 0", value);
+             auto &p = s.particles_mut();
+             for (std::size_t k = 0; k < ids.size(); ++k)
+               p.mass[ids[k]] = mass[k];
+           })
+      .def("get_int",
+           [](System const &s, Ids const &ids, std::string const &what) {
+             check_ids(s, ids);
+             auto const &p = s.particles();
+             std::vector<int> out;
+             for (int id : ids)
+               out.push_back(what == "type" ? p.type[id] : what == "cell" ? p.cell[id] : p.fix[id]);
+             return out;
+           })
+      .def("set_type",
+           [](System &s, Ids const &ids, std::vector<int> const &type) {
+             check_ids(s, ids);
+             check_rows(ids, static_cast<Eigen::Index>(type.size()), "type");
+             for (int t : type)
+               require(t >= 0, "Particles", "type", ">= 0", t);
+             auto &p = s.particles_mut();
+             for (std::size_t k = 0; k < ids.size(); ++k)
+               p.type[ids[k]] = type[k];
+           })
+      .def("set_fix",
+           [](System &s, Ids const &ids, std::vector<int> const &fix) {
+             check_ids(s, ids);
+             check_rows(ids, static_cast<Eigen::Index>(fix.size()), "fix");
+             auto &p = s.particles_mut();
+             for (std::size_t k = 0; k < ids.size(); ++k)
+               p.fix[ids[k]] = static_cast<std::uint8_t>(fix[k] & 7);
+           })
+      .def("set_langevin", [](System &s, double kT, double gamma,
+                              std::uint64_t seed) { s.set_langevin(Langevin(kT, gamma, seed)); })
+      .def("clear_langevin", [](System &s) { s.set_langevin(std::nullopt); })
+      .def("set_soft_sphere",
+           [](System &s, int t1, int t2, double a, double n, double cutoff, double offset) {
+             s.set_soft_sphere(t1, t2, nonbonded::SoftSphere(a, n, cutoff, offset));
+           })
+      .def("get_soft_sphere",
+           [](System const &s, int t1, int t2) -> py::object {
+             auto const ia = s.nonbonded().soft_sphere(t1, t2);
+             if (!ia)
+               return py::none();
+             return py::dict(py::arg("a") = ia->a, py::arg("n") = ia->n,
+                             py::arg("cutoff") = ia->cutoff, py::arg("offset") = ia->offset);
+           })
+      .def("add_constraint", &System::add_constraint, py::arg("shape"), py::arg("particle_type"))
+      .def("constraint_forces", [](System const &s) { return s.nonbonded().constraint_forces(); })
+      .def("nonbonded_energy",
+           [](System const &s) { return s.nonbonded().energy(s.particles(), s.box_l()); })
+      .def("compute_forces", &System::compute_forces);
+  def_vector_field<&Particles::pos>(c, "pos");
+  def_vector_field<&Particles::vel>(c, "v");
+  def_vector_field<&Particles::force>(c, "f");
+  def_vector_field<&Particles::ext_force>(c, "ext_force");
+  m.def("langevin_gaussian", [](std::uint64_t seed, long long step, int particle, int component) {
+    return Langevin(0., 1., seed).gaussian(step, particle, component);
+  });
+}
+
+} // namespace cellflow::bindings
