@@ -305,3 +305,12 @@ def test_cell_rejects_bad_parameters(kwargs, message):
     with pytest.raises(ValueError, match=message):
         OifCell(**args)
     assert len(system.part) == 0 and system.cells == []
+
+
+@pytest.mark.parametrize("mesh", [
+    lambda: meshes.sphere(393, 4.0), lambda: meshes.spheroid(4, 1, n_nodes=130),
+    lambda: meshes.spheroid(6, 10.5, n_nodes=986), lambda: meshes.red_blood_cell(374),
+    lambda: meshes.ellipsoid((3.0, 2.0, 1.0), 300)])
+def test_generated_meshes_pass_the_core_mesh_check(mesh):
+    nodes, triangles = mesh()
+    assert cellflow._cellflow.check_mesh(nodes, triangles) == []
