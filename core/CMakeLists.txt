@@ -2,6 +2,7 @@ add_library(cellflow_core STATIC
   System.cpp
   bonded_interactions/OifGlobalForces.cpp
   bonded_interactions/OifLocalForces.cpp
+  coupling/LBCoupling.cpp
   integrators/Langevin.cpp
   lb/LBFluid.cpp
   lb/LBParameters.cpp

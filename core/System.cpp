@@ -127,7 +127,28 @@ void System::set_langevin(std::optional<Langevin> thermostat) {
   m_forces_valid = false;
 }
 
+void System::set_lb_coupling(std::optional<coupling::LBCoupling> lb_coupling) {
+  m_lb_coupling = std::move(lb_coupling);
+  m_forces_valid = false;
+}
+
 void System::check_explicit_stability() const {
+  if (m_lb_coupling) {
+    require(static_cast<bool>(m_lb), "LB coupling", "LB_fluid",
+            "attached to the system (system.lb)", "None");
+    for (int i = 0; i < m_particles.size(); ++i) {
+      double const xi = m_lb_coupling->gamma_of(m_particles.type[i]);
+      double const ratio = xi * m_time_step / m_particles.mass[i];
+      if (!(ratio < 2.)) {
+        std::ostringstream msg;
+        msg << "LB coupling: gamma * time_step / mass = " << ratio << " for particle " << i
+            << " (gamma " << xi << ", time_step " << m_time_step << ", mass " << m_particles.mass[i]
+            << "); the explicit friction step is unstable from 2 on: use a smaller time step "
+               "or heavier nodes";
+        throw std::invalid_argument(msg.str());
+      }
+    }
+  }
   if (!m_langevin)
     return;
   // The friction step v -> v (1 - gamma dt/m) is unstable beyond gamma dt/m = 2.
@@ -143,7 +164,7 @@ void System::check_explicit_stability() const {
   }
 }
 
-void System::force_calc(long long step) {
+void System::force_calc(long long step, bool spread_to_fluid) {
   auto &p = m_particles;
   for (int i = 0; i < p.size(); ++i)
     p.force[i] = p.ext_force[i];
@@ -155,6 +176,8 @@ void System::force_calc(long long step) {
   m_nonbonded.add_forces(p, m_box_l);
   if (m_langevin)
     m_langevin->add_forces(p, step, m_time_step);
+  if (m_lb_coupling && m_lb)
+    m_lb_coupling->add_forces(p, *m_lb, m_time_step, spread_to_fluid);
   for (int i = 0; i < p.size(); ++i)
     if (!p.force[i].allFinite()) {
       std::ostringstream msg;
@@ -166,7 +189,7 @@ void System::force_calc(long long step) {
 }
 
 void System::compute_forces() {
-  force_calc(m_steps);
+  force_calc(m_steps, false);
 }
 
 void System::integrate(long long n) {
@@ -174,12 +197,14 @@ void System::integrate(long long n) {
   int const interval = m_lb ? lb_interval() : 1;
   check_explicit_stability();
   bool const particles = m_particles.size() > 0;
+  // Forces at the start of a run: the fluid has already received the reaction
+  // of the last coupling force, so this one is not spread again.
   if (particles && !m_forces_valid)
-    force_calc(m_steps);
+    force_calc(m_steps, false);
   for (long long i = 0; i < n; ++i) {
     if (particles) {
       integrators::propagate_vel_pos(m_particles, m_time_step);
-      force_calc(m_steps + 1);
+      force_calc(m_steps + 1, true);
     }
     if (m_lb && m_steps % interval == 0)
       m_lb->step();

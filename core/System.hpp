@@ -2,11 +2,13 @@
 ///
 /// One time step (velocity Verlet, ESPResSo's order):
 ///   v += F dt/(2m); x += v dt          (v at t + dt/2, x at t + dt)
-///   F = forces(x(t+dt), v(t+dt/2))     (external, membrane, repulsion, thermostat)
+///   F = forces(x(t+dt), v(t+dt/2))     (external, membrane, repulsion, thermostat,
+///                                       LB coupling: its reaction acts in the LB step)
 ///   LB step, every tau/dt steps
 ///   v += F dt/(2m)                     (v at t + dt)
 #pragma once
 
+#include "coupling/LBCoupling.hpp"
 #include "integrators/Langevin.hpp"
 #include "lb/LBFluid.hpp"
 #include "nonbonded_interactions/NonBonded.hpp"
@@ -66,6 +68,9 @@ public:
   int add_constraint(std::shared_ptr<shapes::Shape const> shape, int particle_type);
   void set_langevin(std::optional<Langevin> thermostat);
   std::optional<Langevin> const &langevin() const { return m_langevin; }
+  /// Couples all particles to the LB fluid (needs a fluid when the run starts).
+  void set_lb_coupling(std::optional<coupling::LBCoupling> lb_coupling);
+  std::optional<coupling::LBCoupling> const &lb_coupling() const { return m_lb_coupling; }
 
   /// Recomputes all forces at the current positions and velocities.
   void compute_forces();
@@ -75,7 +80,7 @@ public:
 
 private:
   int lb_interval() const;
-  void force_calc(long long step);
+  void force_calc(long long step, bool spread_to_fluid);
   void check_explicit_stability() const;
 
   Vector3d m_box_l;
@@ -87,6 +92,7 @@ private:
   std::vector<oif::Cell> m_cells;
   nonbonded::NonBondedInteractions m_nonbonded;
   std::optional<Langevin> m_langevin;
+  std::optional<coupling::LBCoupling> m_lb_coupling;
   bool m_forces_valid = false;
 };
 

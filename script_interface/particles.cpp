@@ -114,6 +114,28 @@ void bind_particles(py::module_ &m, py::class_<System, std::shared_ptr<System>> 
       .def("set_langevin", [](System &s, double kT, double gamma,
                               std::uint64_t seed) { s.set_langevin(Langevin(kT, gamma, seed)); })
       .def("clear_langevin", [](System &s) { s.set_langevin(std::nullopt); })
+      .def("set_lb_coupling",
+           [](System &s, double gamma, std::string const &scheme) {
+             coupling::LBCoupling c(gamma, coupling::scheme_from_string(scheme));
+             if (s.lb_coupling())
+               for (auto const &[type, g] : s.lb_coupling()->type_gammas())
+                 c.set_type_gamma(type, g);
+             s.set_lb_coupling(c);
+           })
+      .def("set_lb_type_gamma",
+           [](System &s, int type, double gamma) {
+             if (!s.lb_coupling())
+               throw std::invalid_argument(
+                   "LB coupling: call thermostat.set_lb(LB_fluid=, gamma=) first");
+             auto c = *s.lb_coupling();
+             c.set_type_gamma(type, gamma);
+             s.set_lb_coupling(c);
+           })
+      .def("lb_gamma_of",
+           [](System const &s, int type) {
+             return s.lb_coupling() ? s.lb_coupling()->gamma_of(type) : 0.;
+           })
+      .def("clear_lb_coupling", [](System &s) { s.set_lb_coupling(std::nullopt); })
       .def("set_soft_sphere",
            [](System &s, int t1, int t2, double a, double n, double cutoff, double offset) {
              s.set_soft_sphere(t1, t2, nonbonded::SoftSphere(a, n, cutoff, offset));

@@ -552,6 +552,76 @@ void LBFluid::add_node_force_density(Vector3i const &node, Vector3d const &f) {
   m_force_active = true;
 }
 
+LBFluid::Stencil LBFluid::stencil(Vector3d const &pos) const {
+  if (!pos.allFinite())
+    throw SimulationError("LB coupling: a particle position is not finite");
+  // node i has its centre at (i + 1/2) agrid
+  Vector3d const s = pos / m_params.agrid - Vector3d::Constant(0.5);
+  Vector3i base;
+  Vector3d frac;
+  for (int d = 0; d < 3; ++d) {
+    double const f = std::floor(s[d]);
+    double const n = m_block.n[d];
+    base[d] = static_cast<int>(f - n * std::floor(f / n)) % m_block.n[d]; // periodic image
+    frac[d] = s[d] - f;
+  }
+  Stencil st;
+  double total = 0.;
+  for (int k = 0; k < 8; ++k) {
+    int const dx = k & 1, dy = (k >> 1) & 1, dz = (k >> 2) & 1;
+    std::ptrdiff_t const idx = local_index(base + Vector3i(dx, dy, dz));
+    double const w = (dx ? frac[0] : 1. - frac[0]) * (dy ? frac[1] : 1. - frac[1]) *
+                     (dz ? frac[2] : 1. - frac[2]);
+    st.index[k] = idx;
+    st.weight[k] = is_fluid(idx) ? w : 0.;
+    total += st.weight[k];
+  }
+  if (!(total > 1e-12)) {
+    std::ostringstream msg;
+    msg << "LB coupling: the particle at " << pos.transpose()
+        << " has no fluid node around it (it is inside a boundary)";
+    throw SimulationError(msg.str());
+  }
+  for (auto &w : st.weight)
+    w /= total;
+  return st;
+}
+
+Vector3d LBFluid::interpolate_velocity(Vector3d const &pos, bool half_force,
+                                       double *self_coefficient) const {
+  Stencil const st = stencil(pos);
+  Vector3d u = Vector3d::Zero();
+  double self = 0.;
+  for (int k = 0; k < 8; ++k) {
+    if (st.weight[k] == 0.)
+      continue;
+    Populations const n = gather(st.index[k]);
+    double rho = m_rho0_lu;
+    Vector3d j = Vector3d::Zero();
+    for (int i = 0; i < Q; ++i) {
+      rho += n[i];
+      j += n[i] * Vector3d(c[i][0], c[i][1], c[i][2]);
+    }
+    if (half_force)
+      j += 0.5 * m_ext_force_lu;
+    u += st.weight[k] * j / rho;
+    self += st.weight[k] * st.weight[k] / rho;
+  }
+  if (self_coefficient) // rho_lu = rho a^3, the fluid mass of a node's cell
+    *self_coefficient = self;
+  return u / m_params.velocity_to_lu();
+}
+
+void LBFluid::spread_force(Vector3d const &pos, Vector3d const &force) {
+  Stencil const st = stencil(pos);
+  double const a = m_params.agrid;
+  Vector3d const f_lu = force / (a * a * a) * m_params.force_density_to_lu();
+  for (int k = 0; k < 8; ++k)
+    for (int d = 0; d < 3; ++d)
+      m_force[d * m_block.size + st.index[k]] += st.weight[k] * f_lu[d];
+  m_force_active = true;
+}
+
 double LBFluid::total_mass() const {
   Vector3i const &n = m_block.n;
   double mass = 0.;

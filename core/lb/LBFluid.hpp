@@ -84,6 +84,23 @@ public:
   /// (used by particle coupling).
   void add_node_force_density(Vector3i const &node, Vector3d const &f);
 
+  // --- particle coupling ---------------------------------------------------------
+  /// Fluid velocity at @p pos, trilinearly interpolated from the 8 nodes around
+  /// it: sum_i w_i j_i/rho_i with j = sum n c the momentum density of the current
+  /// (pre-collision) populations, plus, when @p half_force, half the uniform
+  /// external force density (sum_i w_i f_ext/(2 rho_i)). Boundary nodes are left
+  /// out and the weights renormalised over the fluid nodes, so that velocity
+  /// and force use the same stencil everywhere (also next to walls).
+  /// @param[out] self_coefficient if not null: sum_i w_i^2/(rho_i a^3), the
+  ///            velocity change per unit force and time that the particle's own
+  ///            force causes at its position.
+  /// @throws SimulationError if all 8 nodes are boundary nodes.
+  Vector3d interpolate_velocity(Vector3d const &pos, bool half_force,
+                                double *self_coefficient = nullptr) const;
+  /// Spreads @p force (a force, not a density) onto the 8 nodes around @p pos
+  /// with the weights of interpolate_velocity(); it acts during the next step.
+  void spread_force(Vector3d const &pos, Vector3d const &force);
+
   // --- boundaries -------------------------------------------------------------
   /// @throws std::invalid_argument if the wall moves faster than 0.2 lattice units.
   int add_boundary(std::shared_ptr<shapes::Shape const> shape, Vector3d const &velocity);
@@ -110,6 +127,14 @@ private:
   bool is_fluid(std::ptrdiff_t idx) const { return m_mask[idx] != 0.; }
   double *pop(int buffer) { return m_pop[buffer].data(); }
   double const *pop(int buffer) const { return m_pop[buffer].data(); }
+
+  /// The 8 nodes around a position and their trilinear weights, renormalised
+  /// over the fluid nodes.
+  struct Stencil {
+    std::array<std::ptrdiff_t, 8> index;
+    std::array<double, 8> weight;
+  };
+  Stencil stencil(Vector3d const &pos) const;
 
   struct Link {
     std::ptrdiff_t source; ///< padded slot pulled by the fluid node (solid or ghost image)

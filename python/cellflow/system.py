@@ -94,6 +94,7 @@ class Integrator:
 
     def run(self, steps, progress=False, chunk=None):
         """Advance by ``steps`` time steps (the loop runs in C++).
+        ``run(0)`` only recomputes the forces (``system.part.all().f``).
 
         With ``progress=True`` a line with the step count and the speed is
         printed to stderr about every two seconds. Long runs are done in
@@ -107,6 +108,8 @@ class Integrator:
         start = time.perf_counter()
         last = start
         done = 0
+        if steps == 0:
+            core.integrate(0)  # brings the forces up to date
         while done < steps:
             n = min(chunk, steps - done)
             core.integrate(n)

@@ -1,0 +1,66 @@
+/// @file Dissipative coupling of particles to the LB fluid (the paper's Section 2.3):
+/// each coupled particle feels F = xi (u(x) - v), u trilinearly interpolated
+/// from the 8 lattice nodes around it, and -F is spread back onto the same
+/// nodes with the same weights, so fluid + particle momentum is conserved.
+///
+/// It runs in the force calculation of a time step, after the first
+/// velocity-Verlet half step: positions x(t + dt), velocities v(t + dt/2).
+/// Two schemes:
+///  - espresso (default, ESPResSo 4.x, on which the paper calibrated xi):
+///    u = sum w j/rho of the current populations, without the half-force
+///    term; F = xi (u - v) explicitly.
+///  - consistent: u includes half of every force density that acts in the
+///    coming LB collision, i.e. (j + f/2)/rho with f the external force and
+///    the particle's own reaction -F, which makes the fluid velocity the
+///    mid-step value matching v(t + dt/2). The own-reaction term is implicit:
+///    F = xi (u0 - v) / (1 + xi dt c / 2), c = sum w^2/(rho a^3) (the reaction
+///    of the other particles on shared nodes is not included in u).
+/// The reaction -F dt/tau is accumulated for the next LB step (when tau > dt
+/// the fluid receives the mean over the tau/dt time steps).
+#pragma once
+
+#include "lb/LBFluid.hpp"
+#include "particles/Particles.hpp"
+
+#include <map>
+#include <memory>
+#include <string>
+
+namespace cellflow::coupling {
+
+enum class Scheme { espresso, consistent };
+
+/// "espresso" or "consistent"; throws std::invalid_argument otherwise.
+Scheme scheme_from_string(std::string const &name);
+std::string to_string(Scheme scheme);
+
+class LBCoupling {
+public:
+  /// @param gamma default friction (force/velocity) of every particle; > 0.
+  LBCoupling(double gamma, Scheme scheme);
+
+  double gamma() const { return m_gamma; }
+  Scheme scheme() const { return m_scheme; }
+  /// A friction for the particles of one type (e.g. one cell type, formula 14);
+  /// 0 switches the coupling off for that type.
+  void set_type_gamma(int type, double gamma);
+  std::map<int, double> const &type_gammas() const { return m_type_gamma; }
+  double gamma_of(int type) const;
+
+  /// Adds the coupling forces to p.force; with @p spread the reactions go to
+  /// the fluid (false for the force calculation at the start of a run, whose
+  /// fluid step has already been done).
+  void add_forces(Particles &p, lb::LBFluid &fluid, double dt, bool spread) const;
+
+  /// Largest xi dt / m over the coupled particles (explicit stability needs < 2).
+  double max_stability_ratio(Particles const &p, double dt) const;
+
+private:
+  double m_gamma;
+  Scheme m_scheme;
+  std::map<int, double> m_type_gamma;
+  mutable std::vector<Vector3d> m_u;
+  mutable std::vector<double> m_self;
+};
+
+} // namespace cellflow::coupling
