@@ -34,8 +34,8 @@ int System::lb_interval() const {
   long const k = std::lround(ratio);
   std::ostringstream allowed;
   allowed << "an integer multiple of time_step = " << m_time_step;
-  require(k >= 1 && std::abs(ratio - k) < 1e-9 * ratio, "LBFluid", "tau", allowed.str().c_str(),
-          m_lb->params().tau);
+  require(k >= 1 && k <= 1000000 && std::abs(ratio - k) < 1e-9 * ratio, "LBFluid", "tau",
+          allowed.str().c_str(), m_lb->params().tau);
   return static_cast<int>(k);
 }
 
@@ -166,6 +166,16 @@ void System::check_explicit_stability() const {
 
 void System::force_calc(long long step, bool spread_to_fluid) {
   auto &p = m_particles;
+  // A failure below leaves partial forces: they must be recomputed next time.
+  m_forces_valid = false;
+  double const far = 1e12 * m_box_l.maxCoeff();
+  for (int i = 0; i < p.size(); ++i)
+    if (!p.pos[i].allFinite() || p.pos[i].cwiseAbs().maxCoeff() > far) {
+      std::ostringstream msg;
+      msg << "particle " << i << " (cell " << p.cell[i] << ") is at " << p.pos[i].transpose()
+          << " at step " << step << ": the run has become unstable (time step too large?)";
+      throw SimulationError(msg.str());
+    }
   for (int i = 0; i < p.size(); ++i)
     p.force[i] = p.ext_force[i];
   for (int id = 0; id < n_cells(); ++id) {

@@ -29,7 +29,8 @@ void check_rows(Ids const &ids, Eigen::Index rows, char const *name) {
 
 /// Getter and setter of a per-particle 3-vector field.
 template <std::vector<Vector3d> Particles::*Field>
-void def_vector_field(py::class_<System, std::shared_ptr<System>> &c, char const *name) {
+void def_vector_field(py::class_<System, std::shared_ptr<System>> &c, char const *name,
+                      bool writable = true) {
   c.def((std::string("get_") + name).c_str(), [](System const &s, Ids const &ids) {
     check_ids(s, ids);
     Rows3 out(ids.size(), 3);
@@ -37,6 +38,8 @@ void def_vector_field(py::class_<System, std::shared_ptr<System>> &c, char const
       out.row(k) = (s.particles().*Field)[ids[k]].transpose();
     return out;
   });
+  if (!writable)
+    return;
   c.def((std::string("set_") + name).c_str(), [name](System &s, Ids const &ids, Rows3 const &v) {
     check_ids(s, ids);
     check_rows(ids, v.rows(), name);
@@ -59,6 +62,8 @@ void bind_particles(py::module_ &m, py::class_<System, std::shared_ptr<System>> 
             if (vel.rows() != pos.rows() || mass.size() != n || type.size() != n)
               throw std::invalid_argument(
                   "Particles: pos, v, mass and type need one entry per particle");
+            for (std::size_t k = 0; k < n; ++k) // all or nothing
+              Particles::validate(pos.row(k).transpose(), vel.row(k).transpose(), mass[k], type[k]);
             auto &p = s.particles_mut();
             int const first = p.size();
             for (std::size_t k = 0; k < n; ++k)
@@ -89,6 +94,8 @@ void bind_particles(py::module_ &m, py::class_<System, std::shared_ptr<System>> 
              check_ids(s, ids);
              auto const &p = s.particles();
              std::vector<int> out;
+             if (what != "type" && what != "cell" && what != "fix")
+               throw std::invalid_argument("Particles: no integer property '" + what + "'");
              for (int id : ids)
                out.push_back(what == "type" ? p.type[id] : what == "cell" ? p.cell[id] : p.fix[id]);
              return out;
@@ -155,7 +162,7 @@ void bind_particles(py::module_ &m, py::class_<System, std::shared_ptr<System>> 
       .def("compute_forces", &System::compute_forces);
   def_vector_field<&Particles::pos>(c, "pos");
   def_vector_field<&Particles::vel>(c, "v");
-  def_vector_field<&Particles::force>(c, "f");
+  def_vector_field<&Particles::force>(c, "f", false); // the force calculation owns it
   def_vector_field<&Particles::ext_force>(c, "ext_force");
   m.def("langevin_gaussian", [](std::uint64_t seed, long long step, int particle, int component) {
     return Langevin(0., 1., seed).gaussian(step, particle, component);

@@ -15,7 +15,7 @@ Vector3d fold(Vector3d const &x, Vector3d const &box) {
   Vector3d f;
   for (int d = 0; d < 3; ++d) {
     f[d] = x[d] - box[d] * std::floor(x[d] / box[d]);
-    if (f[d] >= box[d]) // rounding of a tiny negative coordinate
+    if (!(f[d] >= 0. && f[d] < box[d])) // rounding at the edges
       f[d] = 0.;
   }
   return f;
@@ -86,7 +86,7 @@ void NonBondedInteractions::for_each_pair(Particles const &p, Vector3d const &bo
   // 200 um box with 1 um cells would otherwise be 8 million mostly empty cells).
   std::array<int, 3> nc;
   for (int d = 0; d < 3; ++d)
-    nc[d] = std::max(1, static_cast<int>(box[d] / range));
+    nc[d] = static_cast<int>(std::clamp(std::floor(box[d] / range), 1., 1024.));
   double const excess = static_cast<double>(nc[0]) * nc[1] * nc[2] / (2. * n + 27.);
   if (excess > 1.)
     for (int d = 0; d < 3; ++d)
@@ -95,7 +95,7 @@ void NonBondedInteractions::for_each_pair(Particles const &p, Vector3d const &bo
     Vector3d const u = fold(x, box);
     std::array<int, 3> c;
     for (int d = 0; d < 3; ++d)
-      c[d] = std::min(nc[d] - 1, static_cast<int>(u[d] / box[d] * nc[d]));
+      c[d] = std::clamp(static_cast<int>(u[d] / box[d] * nc[d]), 0, nc[d] - 1);
     return c;
   };
   auto flat = [&](int x, int y, int z) { return (x * nc[1] + y) * nc[2] + z; };

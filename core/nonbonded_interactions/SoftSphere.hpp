@@ -22,7 +22,10 @@ struct SoftSphere {
   double range() const { return cutoff + offset; }
   /// Repulsive force magnitude -dV/dr at surface distance d = r - offset > 0.
   double force(double d) const { return d < cutoff ? n * a * std::pow(d, -n - 1.) : 0.; }
-  double energy(double d) const { return d < cutoff ? a * std::pow(d, -n) : 0.; }
+  /// +inf for an overlap (d <= 0).
+  double energy(double d) const {
+    return d <= 0. ? INFINITY : (d < cutoff ? a * std::pow(d, -n) : 0.);
+  }
 
   double a, n, cutoff, offset;
 };

@@ -122,6 +122,22 @@ std::vector<MeshProblem> check(std::vector<Vector3d> const &nodes,
                               std::to_string(sorted[i - 1].second),
                           sorted[i].second});
 
+  // Union-find over triangle corners (3 t + k): corners of the same node in two
+  // triangles that share an edge are joined. One connected piece is one root
+  // over all corners; a node whose corners have several roots is "pinched"
+  // (two fans touching at a point, not a manifold).
+  std::vector<int> corner_parent(3 * m);
+  std::iota(corner_parent.begin(), corner_parent.end(), 0);
+  auto corner = [&](int t, int node) {
+    auto const &tr = triangles[t];
+    return 3 * t + (tr[0] == node ? 0 : (tr[1] == node ? 1 : 2));
+  };
+  auto join = [&](int a, int b) {
+    corner_parent[find_root(corner_parent, a)] = find_root(corner_parent, b);
+  };
+  for (int t = 0; t < m; ++t) // corners of one triangle belong to the same piece
+    for (int k = 1; k < 3; ++k)
+      join(3 * t, 3 * t + k);
   auto const he = half_edges(triangles);
   for_each_edge(he, [&](std::size_t first, std::size_t count) {
     auto const &e = he[first];
@@ -141,21 +157,44 @@ std::vector<MeshProblem> check(std::vector<Vector3d> const &nodes,
                                   edge + " in the same direction",
                               he[first + 1].tri, -1, true});
   });
-
-  std::vector<char> used(n, 0);
-  std::vector<int> parent(n);
-  std::iota(parent.begin(), parent.end(), 0);
-  for (auto const &tr : triangles)
+  // pieces: connect whole triangles across shared edges
+  for_each_edge(he, [&](std::size_t first, std::size_t count) {
+    for (std::size_t k = 1; k < count; ++k)
+      join(3 * he[first].tri, 3 * he[first + k].tri);
+  });
+  std::vector<int> roots;
+  for (int c = 0; c < 3 * m; ++c)
+    roots.push_back(find_root(corner_parent, c));
+  std::sort(roots.begin(), roots.end());
+  auto const pieces = std::unique(roots.begin(), roots.end()) - roots.begin();
+  // fans: a separate union-find that only joins corners of the same node
+  std::iota(corner_parent.begin(), corner_parent.end(), 0);
+  for_each_edge(he, [&](std::size_t first, std::size_t count) {
+    if (count != 2)
+      return;
+    int const t1 = he[first].tri, t2 = he[first + 1].tri;
+    for (int node : {he[first].from, he[first].to})
+      join(corner(t1, node), corner(t2, node));
+  });
+  std::vector<int> fan_root(n, -1);
+  std::vector<char> used(n, 0), pinched(n, 0);
+  for (int t = 0; t < m; ++t)
     for (int k = 0; k < 3; ++k) {
-      used[tr[k]] = 1;
-      parent[find_root(parent, tr[k])] = find_root(parent, tr[(k + 1) % 3]);
+      int const node = triangles[t][k];
+      int const root = find_root(corner_parent, 3 * t + k);
+      used[node] = 1;
+      if (fan_root[node] < 0)
+        fan_root[node] = root;
+      else if (fan_root[node] != root)
+        pinched[node] = 1;
     }
-  int pieces = 0;
   for (int i = 0; i < n; ++i) {
     if (!used[i])
       problems.push_back({"node " + std::to_string(i) + " belongs to no triangle", -1, i});
-    else if (find_root(parent, i) == i)
-      ++pieces;
+    else if (pinched[i])
+      problems.push_back({"the surface is pinched at node " + std::to_string(i) +
+                              " (two fans of triangles touch there; not a manifold)",
+                          -1, i});
   }
   if (pieces > 1)
     problems.push_back({"the mesh has " + std::to_string(pieces) +

@@ -6,11 +6,15 @@
 
 namespace cellflow {
 
-int Particles::add(Vector3d const &p, Vector3d const &v, double m, int t, int c) {
+void Particles::validate(Vector3d const &p, Vector3d const &v, double m, int t) {
   require(p.allFinite(), "Particle", "pos", "finite", p.transpose());
   require(v.allFinite(), "Particle", "v", "finite", v.transpose());
   require(std::isfinite(m) && m > 0., "Particle", "mass", "> 0", m);
   require(t >= 0, "Particle", "type", ">= 0", t);
+}
+
+int Particles::add(Vector3d const &p, Vector3d const &v, double m, int t, int c) {
+  validate(p, v, m, t);
   pos.push_back(p);
   vel.push_back(v);
   force.push_back(Vector3d::Zero());

@@ -17,6 +17,8 @@ struct Particles {
   /// Adds one particle, returns its id.
   /// @throws std::invalid_argument for a non-positive mass or a negative type.
   int add(Vector3d const &pos, Vector3d const &vel, double mass, int type, int cell = -1);
+  /// The checks of add() without adding (to validate a batch before adding any).
+  static void validate(Vector3d const &pos, Vector3d const &vel, double mass, int type);
 
   int size() const { return static_cast<int>(pos.size()); }
   int n_local() const { return size(); }

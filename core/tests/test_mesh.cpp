@@ -94,6 +94,22 @@ TEST(Mesh, EachDefectIsNamed) {
     broken.triangles.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
   EXPECT_TRUE(contains(first_problem(broken), "2 separate pieces"));
 
+  // two tetrahedra sharing one node: closed, every edge in two triangles, but pinched
+  auto pinched = test::tetrahedron(1.);
+  auto const second = test::tetrahedron(1.);
+  int const shift = 3; // node 0 of the second one is node 0 of the first
+  Vector3d const apex = pinched.nodes[0];
+  for (int i = 1; i < 4; ++i)
+    pinched.nodes.push_back(2. * apex - second.nodes[i]); // point reflection: outward still
+  for (auto t : second.triangles) {
+    oif::Triangle u;
+    for (int k = 0; k < 3; ++k)
+      u[k] = t[k] == 0 ? 0 : t[k] + shift;
+    std::swap(u[1], u[2]); // the reflection reverses orientation
+    pinched.triangles.push_back(u);
+  }
+  EXPECT_TRUE(contains(first_problem(pinched), "pinched at node 0"));
+
   broken = m;
   broken.nodes[0][1] = std::nan("");
   EXPECT_TRUE(contains(first_problem(broken), "non-finite"));

@@ -62,8 +62,9 @@ def real(obj, name, value, allow_inf=False):
     return result
 
 
-def integer(obj, name, value, minimum=None):
-    """An int (no bools, no floats with a fraction), or ParameterError."""
+def integer(obj, name, value, minimum=None, maximum=2 ** 31 - 1):
+    """An int (no bools, no floats with a fraction) within [minimum, maximum]
+    (by default what the core's 32-bit indices hold), or ParameterError."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
         if isinstance(value, float) and value.is_integer():
             value = int(value)
@@ -72,4 +73,6 @@ def integer(obj, name, value, minimum=None):
     value = int(value)
     if minimum is not None and value < minimum:
         raise ParameterError(f"{obj}: '{name}' must be >= {minimum} (got {value})")
+    if maximum is not None and value > maximum:
+        raise ParameterError(f"{obj}: '{name}' must be <= {maximum} (got {value})")
     return value

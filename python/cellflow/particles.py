@@ -40,7 +40,7 @@ def _column(obj, name, value, n, kind):
     if kind is int:
         if arr.dtype.kind not in "iu":
             raise ParameterError(f"{obj}: '{name}' must be integers (got {value!r})")
-        return [int(x) for x in arr]
+        return [integer(obj, name, x) for x in arr]
     return [real(obj, name, x) for x in arr]
 
 
@@ -140,20 +140,28 @@ class ParticleList:
         if n < 1:
             raise ParameterError(f"Particles.add: 'pos' must be a 3-vector or an (n, 3) array "
                                  f"(got shape {pos.shape})")
+        # parse everything before adding anything: a bad value adds nothing
+        ext = None if p["ext_force"] is None else _rows("Particles.add", "ext_force",
+                                                          p["ext_force"], n)
+        fix = None if p["fix"] is None else _fix_bits("Particles.add", p["fix"], n)
         core = self._system._core
         first = core.add_particles(_rows("Particles.add", "pos", pos, n),
                                    _rows("Particles.add", "v", p["v"], n),
                                    _column("Particles.add", "mass", p["mass"], n, float),
                                    _column("Particles.add", "type", p["type"], n, int))
         new = ParticleSlice(self._system, range(first, first + n))
-        if p["ext_force"] is not None:
-            new.ext_force = p["ext_force"]
-        if p["fix"] is not None:
-            new.fix = p["fix"]
+        if ext is not None:
+            core.set_ext_force(new._ids, ext)
+        if fix is not None:
+            core.set_fix(new._ids, fix)
         return new
 
     def all(self):
         return ParticleSlice(self._system, range(len(self)))
 
     def by_ids(self, ids):
-        return ParticleSlice(self._system, np.atleast_1d(np.asarray(ids, dtype=int)))
+        ids = np.atleast_1d(np.asarray(ids))
+        if ids.ndim != 1 or (ids.size and ids.dtype.kind not in "iu"):
+            raise ParameterError(f"Particles.by_ids: 'ids' must be integers (got {ids!r})")
+        return ParticleSlice(self._system, [integer("Particles.by_ids", "ids", i, minimum=0)
+                                            for i in ids])

@@ -24,7 +24,7 @@ class Thermostat:
                   optional={"seed": 0})
         kT = real("Thermostat.set_langevin", "kT", p["kT"])
         gamma = real("Thermostat.set_langevin", "gamma", p["gamma"])
-        seed = integer("Thermostat.set_langevin", "seed", p["seed"], minimum=0)
+        seed = integer("Thermostat.set_langevin", "seed", p["seed"], minimum=0, maximum=2 ** 64 - 1)
         self._system._core.set_langevin(kT, gamma, seed)
         self._langevin = {"kT": kT, "gamma": gamma, "seed": seed}
 

@@ -55,6 +55,29 @@ def test_particle_properties_round_trip_and_reject_bad_values():
         s.part.by_ids([5]).pos
     with pytest.raises(ValueError, match="unknown parameter"):
         s.part.add(pos=[0, 0, 0], velocity=[1, 0, 0])
+    # a bad value anywhere adds nothing
+    for bad in (dict(mass=[1.0, -1.0]), dict(type=[0, -1]), dict(ext_force=[1, 2]),
+                dict(fix=[[1, 1]]), dict(type=2 ** 31)):
+        with pytest.raises(ValueError):
+            s.part.add(pos=[[1, 1, 1], [2, 2, 2]], **bad)
+        assert len(s.part) == 3
+    with pytest.raises(ValueError, match="'ids' must be integers"):
+        s.part.by_ids([0.9])
+    with pytest.raises(ValueError, match="'seed' must be <="):
+        s.thermostat.set_langevin(kT=1.0, gamma=1.0, seed=2 ** 64)
+    with pytest.raises(ValueError, match="'type' must be <="):
+        s.non_bonded_inter[0, 2 ** 31]
+
+
+def test_runaway_particle_stops_the_run_cleanly():
+    s = make_system()
+    s.non_bonded_inter[0, 0].soft_sphere.set_params(a=1e-3, n=1.0, cutoff=1.0)
+    p = s.part.add(pos=[[1, 1, 1], [5, 5, 5]])
+    p.pos = [[1e25, 1, 1], [5, 5, 5]]
+    with pytest.raises(cellflow.SimulationError, match="particle 0 .* unstable"):
+        s.integrator.run(1)
+    with pytest.raises(cellflow.SimulationError):  # and again, not a crash
+        s.integrator.run(1)
 
 
 def test_langevin_without_noise_damps_exactly():
@@ -194,28 +217,32 @@ def test_soft_sphere_rejects_bad_parameters():
 
 
 def test_cells_repel_each_other_but_not_themselves():
-    # Two spheres (radius 2, edge ~0.9) pushed together: nodes of the same cell
-    # are closer than the cutoff 1.0 and must not repel each other (the
-    # relaxed cell stays force free), nodes of different cells must.
+    # Two spheres (radius 2, 162 nodes, edge ~0.55) pushed together by 0.05:
+    # nodes of the same cell are closer than the cutoff 0.8 and must not repel
+    # each other (the relaxed cell stays force free), nodes of different cells
+    # must: at rest the contact force balances the push (measured within 3%;
+    # bound 10%, the cells still rock slightly) and the cells stay apart.
+    # (With a mesh coarser than the cutoff, nodes slip through the gaps of
+    # the other mesh: 42 nodes and cutoff 1.0 let the cells pass.)
     s = cellflow.System(box_l=[20.0] * 3, time_step=0.05)
-    ct = OifCellType(system=s, mesh=meshes.sphere(42, 2.0), ks=0.5, kb=0.1, kal=0.1, kag=1.0,
-                     kv=2.0)
+    ct = OifCellType(system=s, mesh=meshes.sphere(162, 2.0), ks=0.5, kb=0.1, kal=0.1,
+                     kag=1.0, kv=2.0)
     left = OifCell(cell_type=ct, particle_type=0, origin=[7.6, 10, 10])
     right = OifCell(cell_type=ct, particle_type=0, origin=[12.4, 10, 10])
-    s.non_bonded_inter[0, 0].soft_sphere.set_params(a=1e-3, n=1.2, cutoff=1.0)
+    s.non_bonded_inter[0, 0].soft_sphere.set_params(a=1e-3, n=1.2, cutoff=0.8)
     s.integrator.run(0)  # computes the forces
     assert np.abs(left.nodes.f).max() < 1e-12  # 0.8 apart: no contact yet, no self force
     left.set_total_force([0.05, 0, 0])
     right.set_total_force([-0.05, 0, 0])
-    s.thermostat.set_langevin(kT=0.0, gamma=0.5)
-    s.integrator.run(2000)
+    s.thermostat.set_langevin(kT=0.0, gamma=0.05)
+    s.integrator.run(8000)
     gap = right.pos_bounds()[0] - left.pos_bounds()[1]
-    assert 0 < gap < 1.0
+    assert gap > 0.2
     # contact forces: total force minus the external push (the membrane
     # forces of a cell sum to zero), without the thermostat
     s.thermostat.turn_off()
     s.integrator.run(0)
     contact_left = left.nodes.f.sum(axis=0) - [0.05, 0, 0]
     contact_right = right.nodes.f.sum(axis=0) - [-0.05, 0, 0]
-    assert contact_left[0] < -0.01
+    assert contact_left[0] == pytest.approx(-0.05, rel=0.1)
     assert np.allclose(contact_left, -contact_right, atol=1e-12)

@@ -66,7 +66,10 @@ def validate_mesh(nodes, triangles, fix_orientation=True, source=None):
     ``(nodes_file, triangles_file, node_lines, triangle_lines)``).
     """
     nodes = np.ascontiguousarray(nodes, dtype=float)
-    triangles = np.ascontiguousarray(triangles, dtype=np.int64)
+    raw = np.asarray(triangles)
+    if raw.dtype.kind == "f" and not np.all(np.mod(raw, 1) == 0):
+        raise MeshError("mesh: 'triangles' must hold integer node indices")
+    triangles = np.ascontiguousarray(raw, dtype=np.int64)
     if nodes.ndim != 2 or nodes.shape[1] != 3:
         raise MeshError(f"mesh: 'nodes' must be an (n, 3) array (got shape {nodes.shape})")
     if triangles.ndim != 2 or triangles.shape[1] != 3:

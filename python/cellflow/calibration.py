@@ -1,0 +1,296 @@
+"""The paper's two friction experiments and the calibration of xi (Sections 3-4).
+
+- Terminal velocity: a constant total force F0 spread over the nodes of a
+  cell in fluid at rest; the cell reaches v_inf (against F0 / drag coefficient).
+- Balancing force: the fluid moves at v0; a feedback controller adjusts the
+  force F_A that holds the cell in place (against drag coefficient * v0).
+
+Both run in a periodic box (default: small boxes, the analytic target includes
+Hasimoto's correction and velocities are taken relative to the mean fluid
+velocity; the force on the cell is balanced by a uniform force on the fluid so
+that the system does not accelerate) or in the paper's closed box
+(``boundary="walls"``: the six faces are walls, at rest for the terminal
+velocity and moving at v0 for the balancing force; target without correction).
+
+Example (the paper's reference sphere, paper units um, us, pg)::
+
+    from cellflow import calibration, oif
+    setup = calibration.FrictionSetup(mesh=oif.meshes.sphere(393, 4.0), radius=4.0)
+    result = calibration.terminal_velocity(setup, force=0.4, friction=1.82)
+    print(result.value, result.target, result.converged)
+    best = calibration.calibrate_friction(setup, "terminal_velocity", force=0.4)
+"""
+
+import math
+import sys
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import friction as _friction
+from ._params import ParameterError
+from .lb import LBFluid
+from .oif import OifCell, OifCellType
+from .shapes import Wall
+from .system import System
+
+#: The paper's moduli of the reference sphere (stiff: it stays a sphere).
+REFERENCE_MODULI = dict(ks=1.0, kb=0.5, kal=0.2, kag=5.0, kv=10.0)
+
+
+@dataclass
+class FrictionSetup:
+    """Everything an experiment needs; paper units and values by default.
+
+    ``mesh`` is (nodes, triangles) centred at the origin. The analytic drag
+    coefficient C (F = C v) is 6 pi eta radius for a sphere (``radius``) or
+    6 pi eta a K for a spheroid (``spheroid=(a, b)`` with its symmetry axis
+    along z, ``flow`` "axial" (along z) or "transverse" (along x)). In a
+    periodic box C is multiplied by Hasimoto's factor for a sphere of radius
+    C/(6 pi eta) (exact for spheres, an approximation for spheroids).
+    """
+    mesh: tuple
+    radius: float = None
+    spheroid: tuple = None
+    flow: str = "axial"
+    box: float = 32.0
+    boundary: str = "periodic"
+    agrid: float = 1.0
+    tau: float = 0.1
+    time_step: float = 0.1
+    density: float = 1.025
+    dynamic_viscosity: float = 1.5375
+    node_mass: float = 0.25
+    moduli: dict = field(default_factory=lambda: dict(REFERENCE_MODULI))
+    scheme: str = "espresso"
+
+    def __post_init__(self):
+        if (self.radius is None) == (self.spheroid is None):
+            raise ParameterError("FrictionSetup: give either 'radius' (sphere) or "
+                                 "'spheroid' = (a, b)")
+        if self.boundary not in ("periodic", "walls"):
+            raise ParameterError(f"FrictionSetup: 'boundary' must be 'periodic' or 'walls' "
+                                 f"(got {self.boundary!r})")
+        if self.flow not in ("axial", "transverse"):
+            raise ParameterError(f"FrictionSetup: 'flow' must be 'axial' or 'transverse' "
+                                 f"(got {self.flow!r})")
+
+    @property
+    def axis(self):
+        """Direction of the force/flow: z (axial) or x (transverse)."""
+        return 2 if (self.spheroid is not None and self.flow == "axial") else 0
+
+    def drag_coefficient(self):
+        """C in F = C v for this object in this box."""
+        eta = self.dynamic_viscosity
+        if self.radius is not None:
+            c = 6 * math.pi * eta * self.radius
+        else:
+            c = _friction.spheroid_drag(eta, *self.spheroid, 1.0, self.flow)
+        if self.boundary == "periodic":
+            c *= _friction.hasimoto_factor(c / (6 * math.pi * eta), self.box)
+        return c
+
+    def n_nodes(self):
+        return len(self.mesh[0])
+
+    def build(self, friction, fluid_velocity=0.0):
+        """A system with the fluid, the (walled) box and one coupled cell at its centre."""
+        box = self.box
+        system = System(box_l=[box] * 3, time_step=self.time_step)
+        direction = np.zeros(3)
+        direction[self.axis] = 1.0
+        lbf = LBFluid(agrid=self.agrid, tau=self.tau, density=self.density,
+                      kinematic_viscosity=self.dynamic_viscosity / self.density)
+        system.lb = lbf
+        if self.boundary == "walls":
+            wall_velocity = fluid_velocity * direction
+            a = self.agrid
+            for d in range(3):
+                for sign, dist in ((1, a), (-1, -(box - a))):
+                    normal = np.zeros(3)
+                    normal[d] = sign
+                    lbf.add_boundary(Wall(normal=normal, dist=dist), velocity=wall_velocity)
+        if fluid_velocity:
+            n = lbf.shape
+            lbf[:, :, :].velocity = np.broadcast_to(fluid_velocity * direction, (*n, 3))
+        cell_type = OifCellType(system=system, mesh=self.mesh, **self.moduli)
+        cell = OifCell(cell_type=cell_type, particle_type=0, origin=[box / 2] * 3,
+                       particle_mass=self.node_mass)
+        system.thermostat.set_lb(LB_fluid=lbf, gamma=friction, scheme=self.scheme)
+        return system, lbf, cell, direction
+
+
+@dataclass
+class ExperimentResult:
+    """value: v_inf or F_A; target: the analytic value; series: the sampled
+    velocity or force against ``times``; converged: whether the value was steady."""
+    experiment: str
+    friction: float
+    value: float
+    target: float
+    times: np.ndarray
+    series: np.ndarray
+    converged: bool
+
+    @property
+    def relative_error(self):
+        return (self.value - self.target) / self.target
+
+
+def _steady(series, window, tol):
+    """Mean of the last ``window`` samples if both halves agree within ``tol``."""
+    if len(series) < window:
+        return None
+    last = np.asarray(series[-window:])
+    half = window // 2
+    a, b = last[:half].mean(), last[half:].mean()
+    scale = max(abs(a), abs(b), 1e-300)
+    return last.mean() if abs(a - b) <= tol * scale else None
+
+
+def _progress(progress, text):
+    if progress:
+        print(text, file=sys.stderr, flush=True)
+
+
+def terminal_velocity(setup, force=0.4, friction=1.82, max_time=3000.0, sample=10.0,
+                      window=40, tol=1e-3, progress=False):
+    """Terminal-velocity experiment: total force ``force`` on the cell along
+    the setup's axis, fluid at rest. The velocity (relative to the mean fluid
+    velocity in a periodic box) is sampled every ``sample`` time units; the run
+    ends when the means of the two halves of the last ``window`` samples agree
+    within ``tol`` (converged) or at ``max_time``."""
+    system, lbf, cell, e = setup.build(friction)
+    cell.set_total_force(force * e)
+    if setup.boundary == "periodic":
+        lbf.ext_force_density = -force * e / setup.box ** 3
+    steps = max(1, int(round(sample / setup.time_step)))
+    times, series, value = [], [], None
+    while system.time < max_time:
+        system.integrator.run(steps)
+        v = cell.get_velocity()
+        if setup.boundary == "periodic":
+            v = v - lbf.total_momentum() / lbf.total_mass()
+        times.append(system.time)
+        series.append(float(v @ e))
+        value = _steady(series, window, tol)
+        if value is not None:
+            break
+    converged = value is not None
+    if not converged:
+        value = float(np.mean(series[-window:]))
+    result = ExperimentResult("terminal_velocity", friction, float(value),
+                              force / setup.drag_coefficient(), np.array(times),
+                              np.array(series), converged)
+    _progress(progress, f"  terminal velocity  xi = {friction:.4g}: v = {result.value:.5g} "
+              f"(target {result.target:.5g}, {100 * result.relative_error:+.2f}%)"
+              f"{'' if converged else ' NOT converged'}")
+    return result
+
+
+def balancing_force(setup, velocity=0.01, friction=1.82, max_time=3000.0, sample=10.0,
+                    window=40, tol=1e-3, progress=False):
+    """Balancing-force experiment: fluid moving at ``velocity``; every
+    ``sample`` time units a controller changes the holding force by
+    C v_cell (C the analytic drag coefficient, an integral controller with
+    unit gain), so that the cell comes to rest. The force is balanced by a
+    uniform force on the fluid in a periodic box (the mean fluid velocity stays
+    ``velocity``). Convergence as in :func:`terminal_velocity`, on the force."""
+    system, lbf, cell, e = setup.build(friction, fluid_velocity=velocity)
+    c = setup.drag_coefficient()
+    steps = max(1, int(round(sample / setup.time_step)))
+    hold = 0.0
+    times, series, value = [], [], None
+    while system.time < max_time:
+        system.integrator.run(steps)
+        v = float(cell.get_velocity() @ e)
+        hold += c * v
+        cell.set_total_force(-hold * e)
+        if setup.boundary == "periodic":
+            lbf.ext_force_density = hold * e / setup.box ** 3
+        times.append(system.time)
+        series.append(hold)
+        value = _steady(series, window, tol)
+        if value is not None:
+            break
+    converged = value is not None
+    if not converged:
+        value = float(np.mean(series[-window:]))
+    result = ExperimentResult("balancing_force", friction, float(value), c * velocity,
+                              np.array(times), np.array(series), converged)
+    _progress(progress, f"  balancing force    xi = {friction:.4g}: F = {result.value:.5g} "
+              f"(target {result.target:.5g}, {100 * result.relative_error:+.2f}%)"
+              f"{'' if converged else ' NOT converged'}")
+    return result
+
+
+@dataclass
+class CalibrationResult:
+    experiment: str
+    friction: float
+    converged: bool
+    history: list  # ExperimentResult per evaluated xi, in order
+
+    def table(self):
+        return [(r.friction, r.value, r.target, r.relative_error) for r in self.history]
+
+
+def calibrate_friction(setup, experiment="terminal_velocity", bracket=(0.5, 4.0), tol=2e-3,
+                       max_iterations=12, progress=True, **kwargs):
+    """Find xi at which the experiment meets its analytic target.
+
+    The terminal velocity falls and the balancing force grows with xi, so the
+    relative error changes sign across the solution: bracket it (the bracket is
+    widened by factors of 2 if needed), then Illinois false position on
+    log(xi) until |relative error| < ``tol``. ``kwargs`` go to the experiment
+    (force=, velocity=, max_time=, ...). Returns a :class:`CalibrationResult`
+    with every evaluation."""
+    run = {"terminal_velocity": terminal_velocity, "balancing_force": balancing_force}.get(
+        experiment)
+    if run is None:
+        raise ParameterError(f"calibrate_friction: 'experiment' must be 'terminal_velocity' or "
+                             f"'balancing_force' (got {experiment!r})")
+    lo, hi = (float(x) for x in bracket)
+    if not 0 < lo < hi:
+        raise ParameterError(f"calibrate_friction: 'bracket' must be (lo, hi) with 0 < lo < hi "
+                             f"(got {bracket!r})")
+    history = []
+
+    def error(xi):
+        r = run(setup, friction=xi, progress=progress, **kwargs)
+        history.append(r)
+        return r.relative_error
+
+    _progress(progress, f"calibrating xi on the {experiment.replace('_', ' ')} experiment")
+    e_lo, e_hi = error(lo), error(hi)
+    for _ in range(4):
+        if e_lo * e_hi <= 0:
+            break
+        if abs(e_lo) < abs(e_hi):
+            lo, hi, e_hi = lo / 2, lo, e_lo
+            e_lo = error(lo)
+        else:
+            lo, hi, e_lo = hi, 2 * hi, e_hi
+            e_hi = error(hi)
+    if e_lo * e_hi > 0:
+        return CalibrationResult(experiment, float("nan"), False, history)
+    x_lo, x_hi = math.log(lo), math.log(hi)
+    side = 0
+    for _ in range(max_iterations):
+        x = (x_lo * e_hi - x_hi * e_lo) / (e_hi - e_lo)
+        e = error(math.exp(x))
+        if abs(e) < tol:
+            return CalibrationResult(experiment, math.exp(x), True, history)
+        if e * e_hi > 0:
+            x_hi, e_hi = x, e
+            if side == 1:
+                e_lo /= 2
+            side = 1
+        else:
+            x_lo, e_lo = x, e
+            if side == -1:
+                e_hi /= 2
+            side = -1
+    best = min(history, key=lambda r: abs(r.relative_error))
+    return CalibrationResult(experiment, best.friction, False, history)
