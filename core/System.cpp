@@ -136,15 +136,27 @@ void System::check_explicit_stability() const {
   if (m_lb_coupling) {
     require(static_cast<bool>(m_lb), "LB coupling", "LB_fluid",
             "attached to the system (system.lb)", "None");
+    // The explicit friction step relaxes v - u with the rate xi (1/m + c),
+    // c <= 1/(rho a^3) the fluid's share (the consistent scheme treats that
+    // share implicitly); forward Euler on it is unstable from 2 on.
+    double const a = m_lb->params().agrid;
+    double const node_mass = m_lb->params().density * a * a * a;
+    bool const explicit_fluid = m_lb_coupling->scheme() == coupling::Scheme::espresso;
     for (int i = 0; i < m_particles.size(); ++i) {
       double const xi = m_lb_coupling->gamma_of(m_particles.type[i]);
-      double const ratio = xi * m_time_step / m_particles.mass[i];
+      double const rate = 1. / m_particles.mass[i] + (explicit_fluid ? 1. / node_mass : 0.);
+      double const ratio = xi * m_time_step * rate;
       if (!(ratio < 2.)) {
         std::ostringstream msg;
-        msg << "LB coupling: gamma * time_step / mass = " << ratio << " for particle " << i
-            << " (gamma " << xi << ", time_step " << m_time_step << ", mass " << m_particles.mass[i]
-            << "); the explicit friction step is unstable from 2 on: use a smaller time step "
-               "or heavier nodes";
+        msg << "LB coupling: gamma * time_step * (1/mass"
+            << (explicit_fluid ? " + 1/(rho agrid^3)" : "") << ") = " << ratio << " for particle "
+            << i << " (gamma " << xi << ", time_step " << m_time_step << ", mass "
+            << m_particles.mass[i];
+        if (explicit_fluid)
+          msg << ", rho agrid^3 " << node_mass;
+        msg << "); the explicit friction step is unstable from 2 on: use a smaller time step, "
+               "heavier nodes"
+            << (explicit_fluid ? " or scheme='consistent'" : "");
         throw std::invalid_argument(msg.str());
       }
     }
