@@ -137,10 +137,15 @@ void System::check_explicit_stability() const {
     require(static_cast<bool>(m_lb), "LB coupling", "LB_fluid",
             "attached to the system (system.lb)", "None");
     // The explicit friction step relaxes v - u with the rate xi (1/m + c),
-    // c <= 1/(rho a^3) the fluid's share (the consistent scheme treats that
-    // share implicitly); forward Euler on it is unstable from 2 on.
+    // c = sum w^2/(rho a^3) the fluid's share, 8/27 of 1/(rho a^3) on average
+    // over positions (the consistent scheme treats it implicitly); forward
+    // Euler on it is unstable from 2 on. A necessary condition only: nodes
+    // that share lattice nodes act together, and a dense mesh can go unstable
+    // below it (then the fluid check stops the run with a SimulationError).
+    // With the paper's sphere it rejects xi = 6 (ESPResSo crashes there) and
+    // accepts its Table 2 value 4.14 for 0.25 pg nodes.
     double const a = m_lb->params().agrid;
-    double const node_mass = m_lb->params().density * a * a * a;
+    double const node_mass = m_lb->params().density * a * a * a * 27. / 8.;
     bool const explicit_fluid = m_lb_coupling->scheme() == coupling::Scheme::espresso;
     for (int i = 0; i < m_particles.size(); ++i) {
       double const xi = m_lb_coupling->gamma_of(m_particles.type[i]);
@@ -149,11 +154,11 @@ void System::check_explicit_stability() const {
       if (!(ratio < 2.)) {
         std::ostringstream msg;
         msg << "LB coupling: gamma * time_step * (1/mass"
-            << (explicit_fluid ? " + 1/(rho agrid^3)" : "") << ") = " << ratio << " for particle "
-            << i << " (gamma " << xi << ", time_step " << m_time_step << ", mass "
-            << m_particles.mass[i];
+            << (explicit_fluid ? " + (8/27)/(rho agrid^3)" : "") << ") = " << ratio
+            << " for particle " << i << " (gamma " << xi << ", time_step " << m_time_step
+            << ", mass " << m_particles.mass[i];
         if (explicit_fluid)
-          msg << ", rho agrid^3 " << node_mass;
+          msg << ", rho agrid^3 " << node_mass * 8. / 27.;
         msg << "); the explicit friction step is unstable from 2 on: use a smaller time step, "
                "heavier nodes"
             << (explicit_fluid ? " or scheme='consistent'" : "");

@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import friction as _friction
+from ._cellflow import SimulationError
 from ._params import ParameterError
 from .lb import LBFluid
 from .oif import OifCell, OifCellType
@@ -236,7 +237,7 @@ class CalibrationResult:
         return [(r.friction, r.value, r.target, r.relative_error) for r in self.history]
 
 
-def calibrate_friction(setup, experiment="terminal_velocity", bracket=(0.5, 4.0), tol=2e-3,
+def calibrate_friction(setup, experiment="terminal_velocity", bracket=(1.0, 3.5), tol=2e-3,
                        max_iterations=12, progress=True, **kwargs):
     """Find xi at which the experiment meets its analytic target.
 
@@ -245,7 +246,12 @@ def calibrate_friction(setup, experiment="terminal_velocity", bracket=(0.5, 4.0)
     widened by factors of 2 if needed), then Illinois false position on
     log(xi) until |relative error| < ``tol``. ``kwargs`` go to the experiment
     (force=, velocity=, max_time=, ...). Returns a :class:`CalibrationResult`
-    with every evaluation."""
+    with every evaluation.
+
+    The explicit coupling becomes unstable at large xi (for the reference
+    sphere with 0.25 pg nodes at about xi = 4 nN s/m); a run that breaks down
+    with a SimulationError is reported and its xi replaced by the geometric
+    mean with the lower end of the bracket."""
     run = {"terminal_velocity": terminal_velocity, "balancing_force": balancing_force}.get(
         experiment)
     if run is None:
@@ -256,25 +262,46 @@ def calibrate_friction(setup, experiment="terminal_velocity", bracket=(0.5, 4.0)
         raise ParameterError(f"calibrate_friction: 'bracket' must be (lo, hi) with 0 < lo < hi "
                              f"(got {bracket!r})")
     history = []
+    unstable = [math.inf]  # smallest xi whose run broke down
 
     def error(xi):
-        r = run(setup, friction=xi, progress=progress, **kwargs)
+        """Relative error of the experiment at xi, None if the run broke down."""
+        try:
+            r = run(setup, friction=xi, progress=progress, **kwargs)
+        except (SimulationError, ValueError) as err:
+            if isinstance(err, ValueError) and "unstable" not in str(err):
+                raise  # a parameter mistake, not a stability limit
+            _progress(progress, f"  xi = {xi:.4g} is unstable: {str(err)[:70]}...")
+            unstable[0] = min(unstable[0], xi)
+            return None
         history.append(r)
         return r.relative_error
 
     _progress(progress, f"calibrating xi on the {experiment.replace('_', ' ')} experiment")
-    e_lo, e_hi = error(lo), error(hi)
-    for _ in range(4):
+    failed = CalibrationResult(experiment, float("nan"), False, history)
+    e_lo = error(lo)
+    e_hi = error(hi)
+    while e_lo is not None and e_hi is None and hi > lo * 1.01:
+        hi = math.sqrt(lo * hi)
+        e_hi = error(hi)
+    if e_lo is None or e_hi is None:
+        return failed
+    for _ in range(4):  # widen the bracket, never beyond an unstable xi
         if e_lo * e_hi <= 0:
             break
         if abs(e_lo) < abs(e_hi):
             lo, hi, e_hi = lo / 2, lo, e_lo
             e_lo = error(lo)
+            if e_lo is None:
+                return failed
         else:
-            lo, hi, e_lo = hi, 2 * hi, e_hi
-            e_hi = error(hi)
+            new = min(2 * hi, math.sqrt(hi * unstable[0]))
+            e_new = error(new)
+            if e_new is None:
+                return failed
+            lo, e_lo, hi, e_hi = hi, e_hi, new, e_new
     if e_lo * e_hi > 0:
-        return CalibrationResult(experiment, float("nan"), False, history)
+        return failed
     x_lo, x_hi = math.log(lo), math.log(hi)
     side = 0
     for _ in range(max_iterations):

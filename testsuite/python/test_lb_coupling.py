@@ -141,9 +141,9 @@ def test_bad_coupling_input():
     s.part.add(pos=[1, 1, 1], mass=0.25)
     s.thermostat.set_lb(LB_fluid=lbf, gamma=6.0)
     # ESPResSo crashes here ("Overflow in the image box count"); we refuse to start
-    # 6 * 0.1 * (1/0.25 + 1/1) = 3
-    with pytest.raises(ValueError, match=r"gamma \* time_step \* \(1/mass \+ 1/\(rho agrid\^3\)\) = 3 "
-                                         r".*gamma 6.*time_step 0\.1.*mass 0\.25"):
+    # 6 * 0.1 * (1/0.25 + (8/27)/1) = 2.5778
+    with pytest.raises(ValueError, match=r"gamma \* time_step \* \(1/mass \+ \(8/27\)/\(rho agrid\^3\)\) "
+                                         r"= 2\.577.*gamma 6.*time_step 0\.1.*mass 0\.25"):
         s.integrator.run(1)
     s.thermostat.set_lb(LB_fluid=lbf, gamma=3.0)  # 1.5: runs (as in ESPResSo)
     s.integrator.run(10)
