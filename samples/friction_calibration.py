@@ -50,11 +50,8 @@ def reference_mesh(kind):
 def make_setup(box=32.0, boundary="periodic", mesh="generated", scheme="espresso",
                dynamic_viscosity=1.5375e-3):
     """The reference sphere experiment in simulation units (um, us, pg)."""
-    return calibration.FrictionSetup(
-        mesh=reference_mesh(mesh), radius=4.0, box=box, boundary=boundary, agrid=1.0,
-        tau=0.1, time_step=0.1, density=si.density(1025.0),
-        dynamic_viscosity=si.dynamic_viscosity(dynamic_viscosity), node_mass=si.mass(0.25e-15),
-        scheme=scheme)
+    return calibration.reference_setup(reference_mesh(mesh), box, boundary, scheme,
+                                       dynamic_viscosity)
 
 
 def plot(path, scan, tv, bf):

@@ -122,6 +122,21 @@ class FrictionSetup:
         return system, lbf, cell, direction
 
 
+def reference_setup(mesh=None, box=32.0, boundary="periodic", scheme="espresso",
+                    dynamic_viscosity=1.5375e-3, density=1025.0):
+    """The paper's reference sphere experiment (Section 4) in its units (um, us,
+    pg): radius 4 um, 393 nodes (CellFlow's generated mesh unless ``mesh``
+    is given), node mass 0.25 pg, agrid 1 um, tau = time step = 0.1 us;
+    ``dynamic_viscosity`` (Pa s) and ``density`` (kg/m^3) in SI."""
+    from .oif import meshes
+    from .units import PAPER as si
+    return FrictionSetup(
+        mesh=mesh if mesh is not None else meshes.sphere(393, 4.0), radius=4.0, box=box,
+        boundary=boundary, agrid=1.0, tau=0.1, time_step=0.1, density=si.density(density),
+        dynamic_viscosity=si.dynamic_viscosity(dynamic_viscosity), node_mass=si.mass(0.25e-15),
+        scheme=scheme)
+
+
 @dataclass
 class ExperimentResult:
     """value: v_inf or F_A; target: the analytic value; series: the sampled

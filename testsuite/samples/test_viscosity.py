@@ -1,0 +1,28 @@
+"""The viscosity sample (Table 4)."""
+
+import importlib.util
+import os
+
+SAMPLES = os.path.join(os.environ.get("CELLFLOW_SOURCE_DIR",
+                                      os.path.join(os.path.dirname(__file__), "..", "..")),
+                       "samples")
+
+
+def load(name):
+    spec = importlib.util.spec_from_file_location(name, os.path.join(SAMPLES, name + ".py"))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_table4_frictions_give_the_same_relative_drag(tmp_path):
+    # Stokes drag is linear in eta and the coupling force in xi, so with xi
+    # proportional to eta (Table 4: xi/eta = 1.1837, 1.1846, 1.1800 um) the
+    # terminal velocity misses its target by the same relative error in every
+    # row, up to the 0.4% spread of xi/eta times the sensitivity ~0.35 and the
+    # lattice's dependence on nu (measured: +11.88, +11.92, +12.05%). Bound 1%.
+    sample = load("viscosity")
+    rows = sample.main(["--out", str(tmp_path)])
+    errors = [err for _, _, err, _ in rows]
+    assert max(errors) - min(errors) < 0.01
+    assert all(0.05 < e < 0.2 for e in errors)
