@@ -1,18 +1,6 @@
 """The ellipsoid sample, shortened to one ellipsoid of Table 2 in axial flow."""
 
-import importlib.util
-import os
-
-SAMPLES = os.path.join(os.environ.get("CELLFLOW_SOURCE_DIR",
-                                      os.path.join(os.path.dirname(__file__), "..", "..")),
-                       "samples")
-
-
-def load(name):
-    spec = importlib.util.spec_from_file_location(name, os.path.join(SAMPLES, name + ".py"))
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+from sample_loader import load
 
 
 def test_formula_14_gives_the_prolate_the_error_of_the_sphere(tmp_path):

@@ -1,20 +1,8 @@
 """The friction-calibration sample, shortened to one xi of the Figure 2 scan."""
 
-import importlib.util
-import os
-
 import pytest
 
-SAMPLES = os.path.join(os.environ.get("CELLFLOW_SOURCE_DIR",
-                                      os.path.join(os.path.dirname(__file__), "..", "..")),
-                       "samples")
-
-
-def load(name):
-    spec = importlib.util.spec_from_file_location(name, os.path.join(SAMPLES, name + ".py"))
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+from sample_loader import load
 
 
 def test_both_experiments_see_the_same_drag(tmp_path):

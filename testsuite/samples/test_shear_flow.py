@@ -1,22 +1,10 @@
 """The shear-flow sample, shortened: start-up against the analytic series and
 the steady shear rate 2 v0 / h of the paper's Section 9 cell."""
 
-import importlib.util
-import os
-
 import numpy as np
 import pytest
 
-SAMPLES = os.path.join(os.environ.get("CELLFLOW_SOURCE_DIR",
-                                      os.path.join(os.path.dirname(__file__), "..", "..")),
-                       "samples")
-
-
-def load(name):
-    spec = importlib.util.spec_from_file_location(name, os.path.join(SAMPLES, name + ".py"))
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+from sample_loader import load
 
 
 def test_startup_matches_series_solution():

@@ -1,18 +1,6 @@
 """The viscosity sample (Table 4)."""
 
-import importlib.util
-import os
-
-SAMPLES = os.path.join(os.environ.get("CELLFLOW_SOURCE_DIR",
-                                      os.path.join(os.path.dirname(__file__), "..", "..")),
-                       "samples")
-
-
-def load(name):
-    spec = importlib.util.spec_from_file_location(name, os.path.join(SAMPLES, name + ".py"))
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+from sample_loader import load
 
 
 def test_table4_frictions_give_the_same_relative_drag(tmp_path):
