@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.20)
-project(CellFlow VERSION 0.1.0 LANGUAGES CXX)
+project(CellFlow VERSION 0.1.0 LANGUAGES C CXX) # C: FindHDF5 probes with a C compiler
 
 # Release by default: the LB kernel is the hot loop.
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
@@ -25,6 +25,7 @@ find_package(pybind11 CONFIG REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(VTK 9 REQUIRED COMPONENTS CommonCore CommonDataModel IOXML)
+find_package(HDF5 REQUIRED COMPONENTS C)
 
 add_library(cellflow_warnings INTERFACE)
 target_compile_options(cellflow_warnings INTERFACE -Wall -Wextra -Wpedantic

@@ -15,9 +15,10 @@ add_library(cellflow_core STATIC
 target_include_directories(cellflow_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(cellflow_core PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX PRIVATE cellflow_warnings)
 
-# VTK is heavy: one source, its own target, nothing else sees its headers.
-add_library(cellflow_io STATIC io/vtk.cpp)
-target_link_libraries(cellflow_io PUBLIC cellflow_core PRIVATE ${VTK_LIBRARIES} cellflow_warnings)
+# VTK and HDF5 are heavy: their own target, nothing else sees their headers.
+add_library(cellflow_io STATIC io/vtk.cpp io/h5md.cpp)
+target_link_libraries(cellflow_io PUBLIC cellflow_core PRIVATE ${VTK_LIBRARIES} HDF5::HDF5
+                      cellflow_warnings)
 
 if(CELLFLOW_TESTS)
   add_subdirectory(tests)

@@ -215,6 +215,16 @@ void System::force_calc(long long step, bool spread_to_fluid) {
   m_forces_valid = true;
 }
 
+void System::restore(long long steps, double time, std::vector<Vector3d> const &forces) {
+  require(steps >= 0, "checkpoint", "steps", ">= 0", steps);
+  require(static_cast<int>(forces.size()) == m_particles.size(), "checkpoint", "forces",
+          "one per particle", forces.size());
+  m_steps = steps;
+  m_time = time;
+  m_particles.force = forces;
+  m_forces_valid = true;
+}
+
 void System::compute_forces() {
   force_calc(m_steps, false);
 }

@@ -72,6 +72,11 @@ public:
   void set_lb_coupling(std::optional<coupling::LBCoupling> lb_coupling);
   std::optional<coupling::LBCoupling> const &lb_coupling() const { return m_lb_coupling; }
 
+  /// Restores a checkpoint's clock and forces (marked valid, so that the next
+  /// step uses them as an uninterrupted run would).
+  void restore(long long steps, double time, std::vector<Vector3d> const &forces);
+  bool forces_valid() const { return m_forces_valid; }
+
   /// Recomputes all forces at the current positions and velocities.
   void compute_forces();
   /// Advances the system by @p n time steps; the LB fluid steps every tau/dt.

@@ -138,6 +138,24 @@ void bind_lb(py::module_ &m) {
       .def("add_boundary", &LBFluid::add_boundary, py::arg("shape"), py::arg("velocity"))
       .def("clear_boundaries", &LBFluid::clear_boundaries)
       .def("boundary_force", [](LBFluid const &f, int i) { return f.boundaries().at(i).force; })
+      .def("raw_state",
+           [](lb::LBFluid const &f) {
+             auto const st = f.raw_state();
+             return py::make_tuple(
+                 py::array_t<double>(st.populations.size(), st.populations.data()),
+                 py::array_t<double>(st.force.size(), st.force.data()), st.force_active, st.steps);
+           })
+      .def("set_raw_state",
+           [](lb::LBFluid &f, py::array_t<double, py::array::c_style | py::array::forcecast> pop,
+              py::array_t<double, py::array::c_style | py::array::forcecast> force, bool active,
+              long long steps) {
+             lb::LBFluid::RawState st;
+             st.populations.assign(pop.data(), pop.data() + pop.size());
+             st.force.assign(force.data(), force.data() + force.size());
+             st.force_active = active;
+             st.steps = steps;
+             f.set_raw_state(st);
+           })
       .def("total_mass", &LBFluid::total_mass)
       .def("total_momentum", &LBFluid::total_momentum)
       .def("write_vtk",

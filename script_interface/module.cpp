@@ -25,4 +25,5 @@ PYBIND11_MODULE(_cellflow, m) {
   cellflow::bindings::bind_shapes(m);
   cellflow::bindings::bind_lb(m);
   cellflow::bindings::bind_system(m);
+  cellflow::bindings::bind_io(m);
 }

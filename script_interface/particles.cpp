@@ -159,7 +159,29 @@ void bind_particles(py::module_ &m, py::class_<System, std::shared_ptr<System>> 
       .def("constraint_forces", [](System const &s) { return s.nonbonded().constraint_forces(); })
       .def("nonbonded_energy",
            [](System const &s) { return s.nonbonded().energy(s.particles(), s.box_l()); })
-      .def("compute_forces", &System::compute_forces);
+      .def("compute_forces", &System::compute_forces)
+      .def("restore",
+           [](System &s, long long steps, double time, Rows3 const &forces) {
+             std::vector<Vector3d> f(forces.rows());
+             for (Eigen::Index i = 0; i < forces.rows(); ++i)
+               f[i] = forces.row(i).transpose();
+             s.restore(steps, time, f);
+           })
+      .def_property_readonly("forces_valid", &System::forces_valid)
+      .def("soft_sphere_pairs",
+           [](System const &s) {
+             std::vector<py::tuple> out;
+             for (auto const &[types, ia] : s.nonbonded().pairs())
+               out.push_back(
+                   py::make_tuple(types.first, types.second, ia.a, ia.n, ia.cutoff, ia.offset));
+             return out;
+           })
+      .def("lb_coupling_state", [](System const &s) -> py::object {
+        if (!s.lb_coupling())
+          return py::none();
+        auto const &c = *s.lb_coupling();
+        return py::make_tuple(c.gamma(), coupling::to_string(c.scheme()), c.type_gammas());
+      });
   def_vector_field<&Particles::pos>(c, "pos");
   def_vector_field<&Particles::vel>(c, "v");
   def_vector_field<&Particles::force>(c, "f", false); // the force calculation owns it

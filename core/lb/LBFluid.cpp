@@ -622,6 +622,30 @@ void LBFluid::spread_force(Vector3d const &pos, Vector3d const &force) {
   m_force_active = true;
 }
 
+LBFluid::RawState LBFluid::raw_state() const {
+  RawState state;
+  auto const &p = m_pop[m_current];
+  state.populations.assign(p.begin(), p.end());
+  state.force.assign(m_force.begin(), m_force.end());
+  state.force_active = m_force_active;
+  state.steps = m_steps;
+  return state;
+}
+
+void LBFluid::set_raw_state(RawState const &state) {
+  require(
+      state.populations.size() == m_pop[m_current].size(), "LBFluid", "populations",
+      ("a state of this lattice (" + std::to_string(m_pop[m_current].size()) + " values)").c_str(),
+      state.populations.size());
+  require(state.force.size() == m_force.size(), "LBFluid", "force",
+          ("a state of this lattice (" + std::to_string(m_force.size()) + " values)").c_str(),
+          state.force.size());
+  std::copy(state.populations.begin(), state.populations.end(), m_pop[m_current].begin());
+  std::copy(state.force.begin(), state.force.end(), m_force.begin());
+  m_force_active = state.force_active;
+  m_steps = state.steps;
+}
+
 double LBFluid::total_mass() const {
   Vector3i const &n = m_block.n;
   double mass = 0.;

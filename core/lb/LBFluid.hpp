@@ -112,6 +112,20 @@ public:
   /// Sum over fluid nodes of (sum n c + F/2) * agrid^3 (momentum).
   Vector3d total_momentum() const;
 
+  // --- checkpoints -------------------------------------------------------------
+  /// The complete dynamic state: current populations (padded layout, ghosts
+  /// included), the pending force field, and the step count. Restoring it into
+  /// a fluid with the same parameters, box and boundaries continues the run
+  /// bit for bit.
+  struct RawState {
+    std::vector<double> populations, force;
+    bool force_active = false;
+    long long steps = 0;
+  };
+  RawState raw_state() const;
+  /// @throws std::invalid_argument if the sizes do not match this lattice.
+  void set_raw_state(RawState const &state);
+
   /// Position of a node's centre, (i + 1/2) agrid.
   Vector3d node_position(Vector3i const &node) const;
 

@@ -35,6 +35,7 @@ public:
   void set_soft_sphere(int type1, int type2, SoftSphere const &ia);
   void remove(int type1, int type2);
   std::optional<SoftSphere> soft_sphere(int type1, int type2) const;
+  std::map<std::pair<int, int>, SoftSphere> const &pairs() const { return m_pairs; }
 
   int add_constraint(std::shared_ptr<shapes::Shape const> shape, int particle_type);
   std::vector<Constraint> const &constraints() const { return m_constraints; }

@@ -15,8 +15,8 @@ paper's natural system (um, us, 1e-15 kg).
 
 from ._cellflow import SimulationError
 from ._params import ParameterError
-from . import lb, shapes, units, oif, friction, calibration
+from . import lb, shapes, units, oif, friction, calibration, io, checkpoint
 from .system import System
 
-__all__ = ["System", "lb", "shapes", "units", "oif", "friction", "calibration", "SimulationError", "ParameterError"]
+__all__ = ["System", "lb", "shapes", "units", "oif", "friction", "calibration", "io", "checkpoint", "SimulationError", "ParameterError"]
 __version__ = "0.1.0"

@@ -35,6 +35,7 @@ class System:
         self.non_bonded_inter = NonBondedInteractions(self)
         self.constraints = Constraints(self)
         self.cells = []  # the OifCell objects, indexed by cell id
+        self._outputs = []  # trajectory writers, see cellflow.io
 
     @property
     def box_l(self):
@@ -110,10 +111,16 @@ class Integrator:
         done = 0
         if steps == 0:
             core.integrate(0)  # brings the forces up to date
+        outputs = self._system._outputs
         while done < steps:
             n = min(chunk, steps - done)
+            for out in outputs:  # stop at the next output step
+                n = min(n, out.every - core.steps % out.every)
             core.integrate(n)
             done += n
+            for out in outputs:
+                if out._due(core.steps):
+                    out._core.write(core)
             now = time.perf_counter()
             if progress and (now - last > 2.0 or done == steps):
                 rate = done / (now - start)

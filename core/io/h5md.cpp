@@ -1,0 +1,266 @@
+#include "io/h5md.hpp"
+
+#include "System.hpp"
+
+#include <hdf5.h>
+
+#include <array>
+#include <filesystem>
+#include <stdexcept>
+#include <vector>
+
+namespace cellflow::io {
+
+namespace {
+
+/// Owns an HDF5 identifier and closes it with the matching function.
+class Handle {
+public:
+  Handle() = default;
+  Handle(hid_t id, herr_t (*close)(hid_t)) : m_id(id), m_close(close) {}
+  Handle(Handle &&o) noexcept : m_id(o.m_id), m_close(o.m_close) { o.m_id = -1; }
+  Handle &operator=(Handle &&o) noexcept {
+    reset();
+    m_id = o.m_id;
+    m_close = o.m_close;
+    o.m_id = -1;
+    return *this;
+  }
+  ~Handle() { reset(); }
+  void reset() {
+    if (m_id >= 0 && m_close)
+      m_close(m_id);
+    m_id = -1;
+  }
+  hid_t get() const { return m_id; }
+  bool valid() const { return m_id >= 0; }
+
+private:
+  hid_t m_id = -1;
+  herr_t (*m_close)(hid_t) = nullptr;
+};
+
+[[noreturn]] void fail(std::string const &path, std::string const &what) {
+  throw std::invalid_argument("H5MD file " + path + ": " + what);
+}
+
+Handle check(hid_t id, herr_t (*close)(hid_t), std::string const &path, char const *what) {
+  if (id < 0)
+    throw std::runtime_error("H5MD file " + path + ": cannot " + what +
+                             " (disk full or file damaged?)");
+  return Handle(id, close);
+}
+
+Handle group(hid_t parent, char const *name, std::string const &path) {
+  return check(H5Gcreate2(parent, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose, path,
+               "create a group");
+}
+
+void string_attribute(hid_t obj, char const *name, std::string const &value,
+                      std::string const &path) {
+  Handle type = check(H5Tcopy(H5T_C_S1), H5Tclose, path, "make a string type");
+  H5Tset_size(type.get(), value.size() + 1);
+  Handle space = check(H5Screate(H5S_SCALAR), H5Sclose, path, "make a dataspace");
+  Handle attr = check(H5Acreate2(obj, name, type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT),
+                      H5Aclose, path, "write an attribute");
+  H5Awrite(attr.get(), type.get(), value.c_str());
+}
+
+Handle extendible(hid_t parent, char const *name, std::vector<hsize_t> frame, hid_t type,
+                  std::string const &path) {
+  std::vector<hsize_t> dims{0}, max{H5S_UNLIMITED}, chunk{1};
+  for (hsize_t d : frame) {
+    dims.push_back(d);
+    max.push_back(d);
+    chunk.push_back(d);
+  }
+  Handle space = check(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), max.data()),
+                       H5Sclose, path, "make a dataspace");
+  Handle props = check(H5Pcreate(H5P_DATASET_CREATE), H5Pclose, path, "make properties");
+  H5Pset_chunk(props.get(), static_cast<int>(chunk.size()), chunk.data());
+  return check(H5Dcreate2(parent, name, type, space.get(), H5P_DEFAULT, props.get(), H5P_DEFAULT),
+               H5Dclose, path, "create a dataset");
+}
+
+/// Appends one frame of @p data to @p dset (frame shape = dataset shape minus the first axis).
+void append(hid_t dset, void const *data, hid_t type, std::string const &path) {
+  Handle space = check(H5Dget_space(dset), H5Sclose, path, "read a dataspace");
+  int const rank = H5Sget_simple_extent_ndims(space.get());
+  std::vector<hsize_t> dims(rank);
+  H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr);
+  std::vector<hsize_t> grown = dims, start(rank, 0), count = dims;
+  grown[0] += 1;
+  start[0] = dims[0];
+  count[0] = 1;
+  if (H5Dset_extent(dset, grown.data()) < 0)
+    throw std::runtime_error("H5MD file " + path + ": cannot extend a dataset");
+  Handle file_space = check(H5Dget_space(dset), H5Sclose, path, "read a dataspace");
+  H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(),
+                      nullptr);
+  Handle mem_space =
+      check(H5Screate_simple(rank, count.data(), nullptr), H5Sclose, path, "make a dataspace");
+  if (H5Dwrite(dset, type, mem_space.get(), file_space.get(), H5P_DEFAULT, data) < 0)
+    throw std::runtime_error("H5MD file " + path + ": cannot write a frame (disk full?)");
+}
+
+hsize_t first_extent(hid_t dset) {
+  Handle space(H5Dget_space(dset), H5Sclose);
+  hsize_t dims[4] = {0, 0, 0, 0};
+  H5Sget_simple_extent_dims(space.get(), dims, nullptr);
+  return dims[0];
+}
+
+constexpr std::array<char const *, 3> elements{"position", "velocity", "force"};
+
+} // namespace
+
+struct H5mdWriter::Impl {
+  Handle file;
+  std::array<Handle, 3> value, step, time;
+  int n = 0;
+};
+
+H5mdWriter::H5mdWriter(std::string const &path, System const &system, bool append_mode,
+                       bool overwrite)
+    : m_impl(std::make_unique<Impl>()), m_path(path) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); // errors are reported as exceptions
+  auto &m = *m_impl;
+  m.n = system.particles().size();
+  namespace fs = std::filesystem;
+  fs::path const p(path);
+  fs::path const dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
+  if (!fs::is_directory(dir))
+    fail(path, "the folder " + dir.string() + " does not exist");
+  bool const exists = fs::exists(p);
+  if (append_mode && exists) {
+    if (H5Fis_hdf5(path.c_str()) <= 0)
+      fail(path, "not an HDF5 file (or truncated/damaged); cannot append");
+    m.file = Handle(H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose);
+    if (!m.file.valid())
+      fail(path, "cannot be opened for writing");
+    for (int k = 0; k < 3; ++k) {
+      std::string const base = std::string("/particles/all/") + elements[k];
+      m.value[k] = Handle(H5Dopen2(m.file.get(), (base + "/value").c_str(), H5P_DEFAULT), H5Dclose);
+      m.step[k] = Handle(H5Dopen2(m.file.get(), (base + "/step").c_str(), H5P_DEFAULT), H5Dclose);
+      m.time[k] = Handle(H5Dopen2(m.file.get(), (base + "/time").c_str(), H5P_DEFAULT), H5Dclose);
+      if (!m.value[k].valid() || !m.step[k].valid() || !m.time[k].valid())
+        fail(path, "is not a CellFlow H5MD trajectory (no " + base + ")");
+    }
+    Handle space(H5Dget_space(m.value[0].get()), H5Sclose);
+    hsize_t dims[3] = {0, 0, 0};
+    H5Sget_simple_extent_dims(space.get(), dims, nullptr);
+    if (static_cast<int>(dims[1]) != m.n)
+      fail(path, "holds " + std::to_string(dims[1]) + " particles, the system has " +
+                     std::to_string(m.n));
+    Handle edges(H5Dopen2(m.file.get(), "/particles/all/box/edges", H5P_DEFAULT), H5Dclose);
+    double box[3] = {0, 0, 0};
+    if (!edges.valid() ||
+        H5Dread(edges.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, box) < 0)
+      fail(path, "has no box");
+    for (int d = 0; d < 3; ++d)
+      if (std::abs(box[d] - system.box_l()[d]) > 1e-12 * system.box_l()[d])
+        fail(path, "was written for another box (" + std::to_string(box[0]) + ", " +
+                       std::to_string(box[1]) + ", " + std::to_string(box[2]) + ")");
+    return;
+  }
+  if (exists && !overwrite)
+    fail(path, "exists already (use append or overwrite)");
+  m.file = Handle(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
+  if (!m.file.valid())
+    fail(path, "cannot be created (no write permission?)");
+  Handle h5md = group(m.file.get(), "h5md", path);
+  {
+    Handle space = check(H5Screate_simple(1, std::array<hsize_t, 1>{2}.data(), nullptr), H5Sclose,
+                         path, "make a dataspace");
+    Handle attr = check(
+        H5Acreate2(h5md.get(), "version", H5T_NATIVE_INT, space.get(), H5P_DEFAULT, H5P_DEFAULT),
+        H5Aclose, path, "write an attribute");
+    int const version[2] = {1, 1};
+    H5Awrite(attr.get(), H5T_NATIVE_INT, version);
+    Handle creator = group(h5md.get(), "creator", path);
+    string_attribute(creator.get(), "name", "CellFlow", path);
+    string_attribute(creator.get(), "version", "0.1.0", path);
+    Handle author = group(h5md.get(), "author", path);
+    string_attribute(author.get(), "name", "CellFlow user", path);
+  }
+  Handle particles = group(m.file.get(), "particles", path);
+  Handle all = group(particles.get(), "all", path);
+  {
+    Handle box = group(all.get(), "box", path);
+    Handle space = check(H5Screate(H5S_SCALAR), H5Sclose, path, "make a dataspace");
+    Handle attr = check(
+        H5Acreate2(box.get(), "dimension", H5T_NATIVE_INT, space.get(), H5P_DEFAULT, H5P_DEFAULT),
+        H5Aclose, path, "write an attribute");
+    int const three = 3;
+    H5Awrite(attr.get(), H5T_NATIVE_INT, &three);
+    string_attribute(box.get(), "boundary", "periodic", path);
+    hsize_t const n3 = 3;
+    Handle edge_space = check(H5Screate_simple(1, &n3, nullptr), H5Sclose, path, "dataspace");
+    Handle edges = check(H5Dcreate2(box.get(), "edges", H5T_NATIVE_DOUBLE, edge_space.get(),
+                                    H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                         H5Dclose, path, "create the box");
+    H5Dwrite(edges.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, system.box_l().data());
+  }
+  auto const &parts = system.particles();
+  hsize_t const n = static_cast<hsize_t>(m.n);
+  for (char const *name : {"species", "cell"}) {
+    Handle space = check(H5Screate_simple(1, &n, nullptr), H5Sclose, path, "dataspace");
+    Handle dset = check(H5Dcreate2(all.get(), name, H5T_NATIVE_INT, space.get(), H5P_DEFAULT,
+                                   H5P_DEFAULT, H5P_DEFAULT),
+                        H5Dclose, path, "create a dataset");
+    auto const &data = std::string(name) == "species" ? parts.type : parts.cell;
+    if (n > 0)
+      H5Dwrite(dset.get(), H5T_NATIVE_INT, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data());
+  }
+  for (int k = 0; k < 3; ++k) {
+    Handle g = group(all.get(), elements[k], path);
+    m.value[k] = extendible(g.get(), "value", {n, 3}, H5T_NATIVE_DOUBLE, path);
+    m.step[k] = extendible(g.get(), "step", {}, H5T_NATIVE_LLONG, path);
+    m.time[k] = extendible(g.get(), "time", {}, H5T_NATIVE_DOUBLE, path);
+  }
+  H5Fflush(m.file.get(), H5F_SCOPE_GLOBAL);
+}
+
+H5mdWriter::~H5mdWriter() = default;
+
+void H5mdWriter::write(System const &system) {
+  auto &m = *m_impl;
+  if (!m.file.valid())
+    throw std::invalid_argument("H5MD file " + m_path + ": the writer is closed");
+  auto const &p = system.particles();
+  if (p.size() != m.n)
+    throw std::invalid_argument("H5MD file " + m_path + ": the system now has " +
+                                std::to_string(p.size()) + " particles, the file " +
+                                std::to_string(m.n));
+  std::array<std::vector<Vector3d> const *, 3> const fields{&p.pos, &p.vel, &p.force};
+  long long const step = system.steps();
+  double const time = system.time();
+  std::vector<double> buffer(3 * static_cast<std::size_t>(m.n));
+  for (int k = 0; k < 3; ++k) {
+    for (int i = 0; i < m.n; ++i)
+      for (int d = 0; d < 3; ++d)
+        buffer[3 * i + d] = (*fields[k])[i][d];
+    append(m.value[k].get(), buffer.data(), H5T_NATIVE_DOUBLE, m_path);
+    append(m.step[k].get(), &step, H5T_NATIVE_LLONG, m_path);
+    append(m.time[k].get(), &time, H5T_NATIVE_DOUBLE, m_path);
+  }
+  if (H5Fflush(m.file.get(), H5F_SCOPE_GLOBAL) < 0)
+    throw std::runtime_error("H5MD file " + m_path + ": cannot flush (disk full?)");
+}
+
+long long H5mdWriter::frames() const {
+  return m_impl->value[0].valid() ? static_cast<long long>(first_extent(m_impl->value[0].get()))
+                                  : 0;
+}
+
+void H5mdWriter::close() {
+  auto &m = *m_impl;
+  for (int k = 0; k < 3; ++k) {
+    m.value[k].reset();
+    m.step[k].reset();
+    m.time[k].reset();
+  }
+  m.file.reset();
+}
+
+} // namespace cellflow::io

@@ -1,0 +1,164 @@
+"""H5MD trajectories and checkpoint/restart."""
+
+import os
+
+import h5py
+import numpy as np
+import pytest
+
+import cellflow
+from cellflow import checkpoint
+from cellflow.oif import OifCell, OifCellType, meshes
+
+
+def make_system(thermal=True):
+    """A fluid with a wall and a moving wall, two cells of two types, a free
+    particle between them, repulsion, a constraint, Langevin noise and the
+    LB coupling with a per-type friction: every part of the state."""
+    s = cellflow.System(box_l=[12.0, 12.0, 14.0], time_step=0.05)
+    lbf = cellflow.lb.LBFluid(agrid=1.0, tau=0.1, density=1.0, kinematic_viscosity=1.0,
+                              ext_force_density=[1e-4, 0, 0])
+    s.lb = lbf
+    lbf.add_boundary(cellflow.shapes.Wall(normal=[0, 0, 1], dist=1.0))
+    lbf.add_boundary(cellflow.shapes.Wall(normal=[0, 0, -1], dist=-13.0), velocity=[0.05, 0, 0])
+    sphere = OifCellType(system=s, mesh=meshes.sphere(42, 2.0), ks=0.5, kb=0.1, kal=0.1,
+                         kag=1.0, kv=2.0)
+    rbc = OifCellType(system=s, mesh=meshes.red_blood_cell(141, diameter=5.0), ks=0.5, kb=0.05,
+                      kv=1.0)
+    OifCell(cell_type=sphere, particle_type=0, origin=[3.5, 6, 7], particle_mass=0.5)
+    s.part.add(pos=[6.0, 6.0, 7.0], v=[0.01, 0, 0], type=2)
+    OifCell(cell_type=rbc, particle_type=1, origin=[8.5, 6, 7], rotate=[0.3, 0, 0])
+    s.non_bonded_inter[0, 1].soft_sphere.set_params(a=1e-4, n=1.2, cutoff=0.8)
+    s.constraints.add(shape=cellflow.shapes.Wall(normal=[0, 0, 1], dist=1.0), particle_type=9)
+    s.non_bonded_inter[0, 9].soft_sphere.set_params(a=1e-4, n=1.2, cutoff=1.0)
+    if thermal:
+        s.thermostat.set_langevin(kT=1e-6, gamma=0.1, seed=5)
+    s.thermostat.set_lb(LB_fluid=lbf, gamma=1.0)
+    s.thermostat.set_lb_friction(particle_type=1, gamma=0.7)
+    return s
+
+
+def state(system):
+    parts = system.part.all()
+    pop = system.lb._core.raw_state()[0]
+    return parts.pos, parts.v, parts.f, pop, system.time
+
+
+def test_restart_continues_bit_for_bit(tmp_path):
+    a = make_system()
+    a.integrator.run(40)
+    path = tmp_path / "run.chk"
+    checkpoint.save(a, path)
+    a.integrator.run(60)
+    b = checkpoint.load(path)
+    assert b.time == pytest.approx(40 * 0.05)
+    assert len(b.cells) == 2 and len(b.part) == 42 + 1 + 141
+    b.integrator.run(60)
+    for x, y in zip(state(a), state(b)):
+        assert np.array_equal(x, y)
+
+
+def test_killed_save_keeps_the_previous_checkpoint(tmp_path, monkeypatch):
+    s = make_system(thermal=False)
+    path = tmp_path / "run.chk"
+    checkpoint.save(s, path)
+    before = path.read_bytes()
+    s.integrator.run(10)
+
+    def die(*args, **kwargs):
+        raise KeyboardInterrupt("killed during the save")
+    monkeypatch.setattr(h5py.Group, "create_dataset", die)
+    with pytest.raises(KeyboardInterrupt):
+        checkpoint.save(s, path)
+    monkeypatch.undo()
+    assert path.read_bytes() == before
+    assert [p for p in os.listdir(tmp_path) if p != "run.chk"] == []  # no temporary left
+    assert checkpoint.load(path).time == 0.0
+
+
+def test_bad_checkpoints_are_named(tmp_path):
+    s = make_system(thermal=False)
+    path = tmp_path / "run.chk"
+    checkpoint.save(s, path)
+    with pytest.raises(checkpoint.CheckpointError, match="nope.chk: no such file"):
+        checkpoint.load(tmp_path / "nope.chk")
+    data = path.read_bytes()
+    (tmp_path / "short.chk").write_bytes(data[: len(data) // 2])
+    with pytest.raises(checkpoint.CheckpointError, match="short.chk: (not a readable|damaged)"):
+        checkpoint.load(tmp_path / "short.chk")
+    (tmp_path / "text.chk").write_text("hello")
+    with pytest.raises(checkpoint.CheckpointError, match="text.chk: not a readable HDF5"):
+        checkpoint.load(tmp_path / "text.chk")
+    with h5py.File(tmp_path / "other.h5", "w") as f:
+        f["x"] = 1
+    with pytest.raises(checkpoint.CheckpointError, match="not a CellFlow checkpoint"):
+        checkpoint.load(tmp_path / "other.h5")
+    with h5py.File(path, "r+") as f:
+        f.attrs["version"] = 99
+    with pytest.raises(checkpoint.CheckpointError, match="format version 99"):
+        checkpoint.load(path)
+    with pytest.raises(checkpoint.CheckpointError, match="folder .* does not exist"):
+        checkpoint.save(s, tmp_path / "missing" / "run.chk")
+
+
+def test_corrupt_data_is_detected(tmp_path):
+    # overwrite bytes inside the population dataset: the Fletcher-32 checksum
+    # fails (flipping all bits of zeros would not do: Fletcher's ones'-complement
+    # sums cannot tell 0x0000 from 0xFFFF)
+    s = make_system(thermal=False)
+    s.integrator.run(5)
+    path = tmp_path / "run.chk"
+    checkpoint.save(s, path)
+    with h5py.File(path, "r") as f:
+        offset = f["lb/populations"].id.get_offset() if f["lb/populations"].chunks is None else \
+            f["lb/populations"].id.get_chunk_info(0).byte_offset
+    raw = bytearray(path.read_bytes())
+    for k in range(64):
+        raw[offset + 100 + k] = 0x5A
+    path.write_bytes(bytes(raw))
+    with pytest.raises(checkpoint.CheckpointError, match="damaged"):
+        checkpoint.load(path)
+
+
+def test_h5md_trajectory(tmp_path):
+    s = make_system(thermal=False)
+    path = tmp_path / "traj.h5"
+    traj = cellflow.io.H5mdTrajectory(s, path, every=10)
+    s.integrator.run(25)
+    s.integrator.run(5)
+    assert traj.frames == 4  # steps 0, 10, 20, 30
+    with h5py.File(path, "r") as f:
+        assert list(f["h5md"].attrs["version"]) == [1, 1]
+        assert f["particles/all/position/value"].shape == (4, len(s.part), 3)
+        assert list(f["particles/all/position/step"][:]) == [0, 10, 20, 30]
+        assert np.allclose(f["particles/all/position/time"][:], [0, 0.5, 1.0, 1.5])
+        assert np.array_equal(f["particles/all/position/value"][-1], s.part.all().pos)
+        assert np.array_equal(f["particles/all/force/value"][-1], s.part.all().f)
+        assert np.array_equal(f["particles/all/cell"][:], s.part.all().cell)
+        assert np.array_equal(f["particles/all/species"][:], s.part.all().type)
+        assert np.allclose(f["particles/all/box/edges"][:], s.box_l)
+    traj.close()
+    # append after a restart continues the same file
+    again = cellflow.io.H5mdTrajectory(s, path, every=10, mode="a")
+    s.integrator.run(10)
+    assert again.frames == 5
+    again.close()
+
+
+def test_h5md_bad_paths_fail_before_the_run(tmp_path):
+    s = make_system(thermal=False)
+    with pytest.raises(ValueError, match="folder .* does not exist"):
+        cellflow.io.H5mdTrajectory(s, tmp_path / "no" / "traj.h5")
+    (tmp_path / "traj.h5").write_text("precious")
+    with pytest.raises(ValueError, match="exists already"):
+        cellflow.io.H5mdTrajectory(s, tmp_path / "traj.h5")
+    assert (tmp_path / "traj.h5").read_text() == "precious"
+    with pytest.raises(ValueError, match="not an HDF5 file"):
+        cellflow.io.H5mdTrajectory(s, tmp_path / "traj.h5", mode="a")
+    other = cellflow.System(box_l=[10.0] * 3, time_step=0.1)
+    other.part.add(pos=[1, 1, 1])
+    cellflow.io.H5mdTrajectory(other, tmp_path / "other.h5").close()
+    bigger = cellflow.System(box_l=[11.0] * 3, time_step=0.1)
+    bigger.part.add(pos=[1, 1, 1])
+    with pytest.raises(ValueError, match="another box"):
+        cellflow.io.H5mdTrajectory(bigger, tmp_path / "other.h5", mode="a")
