@@ -57,12 +57,86 @@ class H5mdTrajectory:
     def write(self):
         """Append the current state as one frame."""
         self._system.integrator.run(0)  # forces up to date
-        self._core.write(self._system._core)
+        self._write()
 
-    def _due(self, step):
-        return step % self.every == 0
+    def _write(self):
+        self._core.write(self._system._core)
 
     def close(self):
         self._core.close()
         if self in self._system._outputs:
             self._system._outputs.remove(self)
+
+
+class CellObservables:
+    """Time series of cell observables in an HDF5 file, every ``every`` steps:
+    /cells/<id>/{step, time, center, velocity, volume, surface, semi_axes,
+    taylor_deformation, inclination_angle} (one row per frame). The shear plane
+    for D and the inclination is (``flow_axis``, ``gradient_axis``).
+    ``mode`` as :class:`H5mdTrajectory`; each frame is flushed."""
+
+    FIELDS = (("step", ()), ("time", ()), ("center", (3,)), ("velocity", (3,)), ("volume", ()),
+              ("surface", ()), ("semi_axes", (3,)), ("taylor_deformation", ()),
+              ("inclination_angle", ()))
+
+    def __init__(self, system, path, every=100, mode="x", flow_axis=0, gradient_axis=2):
+        import h5py
+        if mode not in ("x", "w", "a"):
+            raise ParameterError(f"CellObservables: 'mode' must be 'x', 'w' or 'a' (got {mode!r})")
+        self.every = integer("CellObservables", "every", every, minimum=1)
+        self.path = os.fspath(path)
+        folder = os.path.dirname(os.path.abspath(self.path))
+        if not os.path.isdir(folder):
+            raise ParameterError(f"CellObservables: the folder {folder} of {self.path} does not "
+                                 "exist")
+        if mode == "x" and os.path.exists(self.path):
+            raise ParameterError(f"CellObservables: {self.path} exists already (use mode='w' "
+                                 "or 'a')")
+        try:
+            self._file = h5py.File(self.path, {"x": "w", "w": "w", "a": "a"}[mode])
+        except OSError as e:
+            raise ParameterError(f"CellObservables: cannot open {self.path}: {e}") from None
+        self._system = system
+        self._axes = (flow_axis, gradient_axis)
+        system._outputs.append(self)
+        self._write()
+
+    def _write(self):
+        for cell in self._system.cells:
+            g = self._file.require_group(f"cells/{cell.cell_id}")
+            values = {"step": self._system._core.steps, "time": self._system.time,
+                      "center": cell.get_origin(), "velocity": cell.get_velocity(),
+                      "volume": cell.volume(), "surface": cell.surface(),
+                      "semi_axes": cell.principal_axes()[0],
+                      "taylor_deformation": cell.taylor_deformation(plane=self._axes),
+                      "inclination_angle": cell.inclination_angle(*self._axes)}
+            for name, shape in self.FIELDS:
+                if name not in g:
+                    g.create_dataset(name, shape=(0,) + shape, maxshape=(None,) + shape,
+                                     dtype="i8" if name == "step" else "f8", chunks=True)
+                d = g[name]
+                d.resize(d.shape[0] + 1, axis=0)
+                d[-1] = values[name]
+        self._file.flush()
+
+    def close(self):
+        self._file.close()
+        if self in self._system._outputs:
+            self._system._outputs.remove(self)
+
+
+def write_lb_snapshot(fluid, path, name=None):
+    """Append the fluid's velocity (nx, ny, nz, 3) and density (nx, ny, nz)
+    fields as group ``name`` (default ``step_<n>``) of the HDF5 file ``path``
+    (created if needed); ``lbf.write_vtk`` writes the same for ParaView."""
+    import h5py
+    core = fluid._require_core()
+    name = name or f"step_{core.steps}"
+    data = fluid[:, :, :]
+    with h5py.File(os.fspath(path), "a") as f:
+        if name in f:
+            raise ParameterError(f"write_lb_snapshot: {path} has a snapshot {name!r} already")
+        g = f.create_group(name)
+        g["velocity"] = data.velocity
+        g["density"] = data.density
+        g.attrs["agrid"] = fluid.agrid

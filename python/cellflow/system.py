@@ -119,8 +119,8 @@ class Integrator:
             core.integrate(n)
             done += n
             for out in outputs:
-                if out._due(core.steps):
-                    out._core.write(core)
+                if core.steps % out.every == 0:
+                    out._write()
             now = time.perf_counter()
             if progress and (now - last > 2.0 or done == steps):
                 rate = done / (now - start)

@@ -162,3 +162,40 @@ def test_h5md_bad_paths_fail_before_the_run(tmp_path):
     bigger.part.add(pos=[1, 1, 1])
     with pytest.raises(ValueError, match="another box"):
         cellflow.io.H5mdTrajectory(bigger, tmp_path / "other.h5", mode="a")
+
+
+def test_shape_observables_of_known_shapes():
+    import math
+    s = cellflow.System(box_l=[40.0] * 3, time_step=0.1)
+    sphere = OifCell(cell_type=OifCellType(system=s, mesh=meshes.sphere(393, 4.0)),
+                     particle_type=0, origin=[10, 10, 10])
+    # the gyration tensor of nodes on a sphere is R^2/3: D = 0, semi-axes R
+    a, _ = sphere.principal_axes()
+    assert np.allclose(a, 4.0, rtol=0.01)
+    assert sphere.taylor_deformation() < 0.01
+    # an ellipsoid turned by 30 degrees about y in the x-z plane: x -> (cos, -sin)
+    ell_type = OifCellType(system=s, mesh=meshes.ellipsoid((3.0, 1.0, 1.0), 400))
+    ell = OifCell(cell_type=ell_type, particle_type=0, origin=[25, 25, 25],
+                  rotate=[0, math.radians(30), 0])
+    plain = OifCell(cell_type=ell_type, particle_type=0, origin=[25, 25, 25])
+    assert abs(plain.inclination_angle(0, 2)) < 0.1  # the mesh is nearly symmetric
+    assert ell.inclination_angle(0, 2) == pytest.approx(plain.inclination_angle(0, 2) - 30.0,
+                                                        abs=1e-9)
+    # D = (3 - 1)/(3 + 1) for the smooth ellipsoid; the node estimate within 5%
+    assert ell.taylor_deformation(plane=(0, 2)) == pytest.approx(0.5, rel=0.05)
+
+
+def test_cell_observables_and_lb_snapshots(tmp_path):
+    s = make_system(thermal=False)
+    obs = cellflow.io.CellObservables(s, tmp_path / "cells.h5", every=10)
+    s.integrator.run(30)
+    obs.close()
+    with h5py.File(tmp_path / "cells.h5", "r") as f:
+        assert list(f["cells/1/step"][:]) == [0, 10, 20, 30]
+        assert f["cells/0/center"].shape == (4, 3)
+        assert np.allclose(f["cells/1/volume"][-1], s.cells[1].volume())
+    cellflow.io.write_lb_snapshot(s.lb, tmp_path / "lb.h5")
+    with h5py.File(tmp_path / "lb.h5", "r") as f:
+        assert f["step_15/velocity"].shape == (12, 12, 14, 3)
+    with pytest.raises(ValueError, match="snapshot 'step_15' already"):
+        cellflow.io.write_lb_snapshot(s.lb, tmp_path / "lb.h5")

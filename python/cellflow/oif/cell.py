@@ -231,6 +231,49 @@ class OifCell:
             np.add.at(count, edges[:, column], 1)
         return total / count
 
+    # --- shape observables ------------------------------------------------------
+    def gyration_tensor(self):
+        """G = (1/n) sum r r^T of the nodes about their centre (3, 3)."""
+        r = self.nodes.pos - self.get_origin()
+        return r.T @ r / len(r)
+
+    def principal_axes(self):
+        """(semi_axes, axes): the principal directions of the gyration tensor
+        (unit vectors as columns, largest eigenvalue first) and the cell's
+        half extent along each (half of max - min of the node projections)."""
+        values, vectors = np.linalg.eigh(self.gyration_tensor())
+        vectors = vectors[:, np.argsort(values)[::-1]]
+        proj = (self.nodes.pos - self.get_origin()) @ vectors
+        return 0.5 * (proj.max(axis=0) - proj.min(axis=0)), vectors
+
+    def taylor_deformation(self, plane=None):
+        """D = (L - B)/(L + B) with L, B the largest and smallest half extents
+        along the principal directions; with ``plane=(i, j)`` (e.g. (0, 2),
+        the shear plane of flow x and gradient z) in that plane only."""
+        if plane is None:
+            a = self.principal_axes()[0]
+            return float((a[0] - a[-1]) / (a[0] + a[-1]))
+        i, j = plane
+        g = self.gyration_tensor()[np.ix_([i, j], [i, j])]
+        vectors = np.linalg.eigh(g)[1]
+        proj = (self.nodes.pos - self.get_origin())[:, [i, j]] @ vectors
+        a = 0.5 * (proj.max(axis=0) - proj.min(axis=0))
+        return float((a.max() - a.min()) / (a.max() + a.min()))
+
+    def inclination_angle(self, flow_axis=0, gradient_axis=2):
+        """Angle (degrees, in (-90, 90]) between the long axis of the cell in
+        the shear plane and the flow direction, positive toward the gradient
+        direction."""
+        g = self.gyration_tensor()[np.ix_([flow_axis, gradient_axis], [flow_axis, gradient_axis])]
+        values, vectors = np.linalg.eigh(g)
+        v = vectors[:, np.argmax(values)]
+        angle = np.degrees(np.arctan2(v[1], v[0]))
+        if angle <= -90:
+            angle += 180
+        elif angle > 90:
+            angle -= 180
+        return float(angle)
+
     # --- motion -------------------------------------------------------------------
     def get_velocity(self):
         """Mean node velocity."""
