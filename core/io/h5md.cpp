@@ -4,6 +4,7 @@
 
 #include <hdf5.h>
 
+#include <algorithm>
 #include <array>
 #include <filesystem>
 #include <stdexcept>
@@ -82,6 +83,24 @@ Handle extendible(hid_t parent, char const *name, std::vector<hsize_t> frame, hi
                H5Dclose, path, "create a dataset");
 }
 
+/// A fixed-length string array attribute (H5MD's box/boundary).
+void string_array_attribute(hid_t obj, char const *name, std::vector<std::string> const &values,
+                            std::string const &path) {
+  std::size_t width = 1;
+  for (auto const &v : values)
+    width = std::max(width, v.size() + 1);
+  std::vector<char> buffer(width * values.size(), '\0');
+  for (std::size_t i = 0; i < values.size(); ++i)
+    std::copy(values[i].begin(), values[i].end(), buffer.begin() + i * width);
+  Handle type = check(H5Tcopy(H5T_C_S1), H5Tclose, path, "make a string type");
+  H5Tset_size(type.get(), width);
+  hsize_t const n = values.size();
+  Handle space = check(H5Screate_simple(1, &n, nullptr), H5Sclose, path, "make a dataspace");
+  Handle attr = check(H5Acreate2(obj, name, type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT),
+                      H5Aclose, path, "write an attribute");
+  H5Awrite(attr.get(), type.get(), buffer.data());
+}
+
 /// Appends one frame of @p data to @p dset (frame shape = dataset shape minus the first axis).
 void append(hid_t dset, void const *data, hid_t type, std::string const &path) {
   Handle space = check(H5Dget_space(dset), H5Sclose, path, "read a dataspace");
@@ -126,6 +145,8 @@ H5mdWriter::H5mdWriter(std::string const &path, System const &system, bool appen
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); // errors are reported as exceptions
   auto &m = *m_impl;
   m.n = system.particles().size();
+  if (m.n == 0)
+    fail(path, "the system has no particles to write");
   namespace fs = std::filesystem;
   fs::path const p(path);
   fs::path const dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
@@ -161,10 +182,42 @@ H5mdWriter::H5mdWriter(std::string const &path, System const &system, bool appen
       if (std::abs(box[d] - system.box_l()[d]) > 1e-12 * system.box_l()[d])
         fail(path, "was written for another box (" + std::to_string(box[0]) + ", " +
                        std::to_string(box[1]) + ", " + std::to_string(box[2]) + ")");
+    // After a restart from a checkpoint the file may hold frames beyond the
+    // restart step: drop them so that the steps stay increasing.
+    hsize_t const frames = first_extent(m.step[0].get());
+    std::vector<long long> steps(frames);
+    if (frames > 0 &&
+        H5Dread(m.step[0].get(), H5T_NATIVE_LLONG, H5S_ALL, H5S_ALL, H5P_DEFAULT, steps.data()) < 0)
+      fail(path, "cannot read its steps (damaged?)");
+    hsize_t keep = 0;
+    while (keep < frames && steps[keep] < system.steps())
+      ++keep;
+    if (keep < frames)
+      for (int k = 0; k < 3; ++k)
+        for (hid_t d : {m.value[k].get(), m.step[k].get(), m.time[k].get()}) {
+          Handle space(H5Dget_space(d), H5Sclose);
+          hsize_t dims[3] = {0, 0, 0};
+          H5Sget_simple_extent_dims(space.get(), dims, nullptr);
+          dims[0] = keep;
+          H5Dset_extent(d, dims);
+        }
     return;
   }
   if (exists && !overwrite)
     fail(path, "exists already (use append or overwrite)");
+  try {
+    create(system);
+  } catch (...) {
+    close(); // a half-made file is of no use: remove it
+    std::error_code ignored;
+    fs::remove(p, ignored);
+    throw;
+  }
+}
+
+void H5mdWriter::create(System const &system) {
+  auto &m = *m_impl;
+  std::string const &path = m_path;
   m.file = Handle(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
   if (!m.file.valid())
     fail(path, "cannot be created (no write permission?)");
@@ -193,7 +246,7 @@ H5mdWriter::H5mdWriter(std::string const &path, System const &system, bool appen
         H5Aclose, path, "write an attribute");
     int const three = 3;
     H5Awrite(attr.get(), H5T_NATIVE_INT, &three);
-    string_attribute(box.get(), "boundary", "periodic", path);
+    string_array_attribute(box.get(), "boundary", {"periodic", "periodic", "periodic"}, path);
     hsize_t const n3 = 3;
     Handle edge_space = check(H5Screate_simple(1, &n3, nullptr), H5Sclose, path, "dataspace");
     Handle edges = check(H5Dcreate2(box.get(), "edges", H5T_NATIVE_DOUBLE, edge_space.get(),

@@ -4,7 +4,8 @@
 /// Layout: /h5md (version, creator), /particles/all/box (periodic edges),
 /// /particles/all/{position,velocity,force}/{step,time,value} with value of
 /// shape (frames, n, 3), /particles/all/species (n) the particle types and
-/// /particles/all/cell (n) the cell ids (-1: no cell). Every frame is flushed
+/// /particles/all/cell (n) the cell ids (-1: no cell), both as they were when
+/// the file was created (time-independent). Every frame is flushed
 /// to disk, so a crash keeps the frames written before it. HDF5 stays out of
 /// this header (it is only included by h5md.cpp).
 #pragma once
@@ -22,7 +23,8 @@ class H5mdWriter {
 public:
   /// Creates @p path (append = false; an existing file is an error unless
   /// overwrite) or appends to an H5MD file written by CellFlow for the same
-  /// box and number of particles.
+  /// box and number of particles, dropping frames at or after the system's
+  /// current step (a run restarted from a checkpoint writes them again).
   /// @throws std::invalid_argument naming the file and the problem.
   H5mdWriter(std::string const &path, System const &system, bool append, bool overwrite);
   ~H5mdWriter();
@@ -37,6 +39,7 @@ public:
   std::string const &path() const { return m_path; }
 
 private:
+  void create(System const &system);
   struct Impl;
   std::unique_ptr<Impl> m_impl;
   std::string m_path;

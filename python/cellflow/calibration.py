@@ -264,9 +264,10 @@ def calibrate_friction(setup, experiment="terminal_velocity", bracket=(1.0, 3.5)
     with every evaluation.
 
     The explicit coupling becomes unstable at large xi (for the reference
-    sphere with 0.25 pg nodes at about xi = 4 nN s/m); a run that breaks down
-    with a SimulationError is reported and its xi replaced by the geometric
-    mean with the lower end of the bracket."""
+    sphere with 0.25 pg nodes at xi = 3.3-3.5 nN s/m); a run that breaks down
+    is reported and skipped: an unstable upper end is replaced by its
+    geometric mean with the lower end, and later tries stay below the
+    smallest unstable xi."""
     run = {"terminal_velocity": terminal_velocity, "balancing_force": balancing_force}.get(
         experiment)
     if run is None:
@@ -321,7 +322,11 @@ def calibrate_friction(setup, experiment="terminal_velocity", bracket=(1.0, 3.5)
     side = 0
     for _ in range(max_iterations):
         x = (x_lo * e_hi - x_hi * e_lo) / (e_hi - e_lo)
+        if math.exp(x) >= unstable[0]:  # stay below a xi that broke down
+            x = 0.5 * (x_lo + math.log(unstable[0]))
         e = error(math.exp(x))
+        if e is None:
+            continue  # unstable: the next try bisects below it
         if abs(e) < tol:
             return CalibrationResult(experiment, math.exp(x), True, history)
         if e * e_hi > 0:

@@ -28,7 +28,7 @@ R_REF = 4.0
 S_REF = 4.0 * math.pi * R_REF ** 2
 
 #: Table 4: calibrated xi_ref (nN s/m) against the dynamic viscosity (mPa s),
-#: density 1025 kg/m^3, agrid 1 um, tau 0.1 um, ESPResSo 4.0 coupling.
+#: density 1025 kg/m^3, agrid 1 um, tau 0.1 us, ESPResSo 4.0 coupling.
 TABLE4 = ((1.0, 1.18), (1.3, 1.54), (1.5375, 1.82))
 
 
@@ -137,8 +137,10 @@ def reference_friction(dynamic_viscosity):
     """xi_ref of the 393-node reference sphere for a dynamic viscosity (mPa s,
     density 1025 kg/m^3): Table 4, linearly interpolated between its three
     points (1.0, 1.3, 1.5375 mPa s). The table is close to proportional to
-    eta (xi/eta = 1.18, 1.18, 1.18); outside its range this extrapolates the
-    nearest segment and warns in the docstring only: calibrate instead."""
+    eta (xi/eta = 1.18 um in all rows); outside its range the nearest segment
+    is extrapolated, which is not what the paper did for other fluids: for
+    the shear-flow medium (10.7 mPa s, 1045 kg/m^3) this gives 12.6 while the
+    paper used 9.57, close to :func:`reference_friction_fit` (9.4)."""
     eta = _positive("reference_friction", "dynamic_viscosity", dynamic_viscosity)
     x = [p[0] for p in TABLE4]
     y = [p[1] for p in TABLE4]

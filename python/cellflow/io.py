@@ -36,7 +36,8 @@ class H5mdTrajectory:
         of it), starting with the current state.
     mode : "x" (default: new file, an existing one is an error), "w"
         (overwrite) or "a" (append to a trajectory of the same box and
-        particle number).
+        particle number; frames at or after the current step, e.g. written
+        after the checkpoint a run restarts from, are dropped first).
     """
 
     def __init__(self, system, path, every=100, mode="x"):
@@ -46,8 +47,7 @@ class H5mdTrajectory:
         self.path = os.fspath(path)
         self._system = system
         self._core = _cellflow.H5mdWriter(self.path, system._core, mode == "a", mode == "w")
-        if mode != "a" or self._core.frames == 0:
-            self.write()
+        self.write()  # appending drops frames from the current step on, then writes it
         system._outputs.append(self)
 
     @property
@@ -96,10 +96,16 @@ class CellObservables:
             self._file = h5py.File(self.path, {"x": "w", "w": "w", "a": "a"}[mode])
         except OSError as e:
             raise ParameterError(f"CellObservables: cannot open {self.path}: {e}") from None
+        axes = (integer("CellObservables", "flow_axis", flow_axis, minimum=0, maximum=2),
+                integer("CellObservables", "gradient_axis", gradient_axis, minimum=0, maximum=2))
+        if axes[0] == axes[1]:
+            raise ParameterError("CellObservables: 'flow_axis' and 'gradient_axis' must differ")
         self._system = system
-        self._axes = (flow_axis, gradient_axis)
-        system._outputs.append(self)
-        self._write()
+        self._axes = axes
+        steps = self._file.get("cells/0/step")
+        if steps is None or len(steps) == 0 or steps[-1] < system._core.steps:
+            self._write()
+        system._outputs.append(self)  # only once it has written successfully
 
     def _write(self):
         for cell in self._system.cells:

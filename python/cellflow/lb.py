@@ -260,12 +260,24 @@ class LBBoundary:
         if not isinstance(p["shape"], Shape):
             raise ValueError(f"LBBoundary: 'shape' must be a cellflow shape (got {p['shape']!r})")
         self.shape = p["shape"]
-        self.velocity = vector3("LBBoundary", "velocity", p["velocity"])
+        self._velocity = vector3("LBBoundary", "velocity", p["velocity"])
         self._fluid = None
         self._index = None
 
+    @property
+    def velocity(self):
+        """Wall velocity (fixed once the boundary is part of a fluid)."""
+        return self._velocity.copy()
+
+    @velocity.setter
+    def velocity(self, value):
+        if self._fluid is not None:
+            raise ValueError("LBBoundary: the velocity of a boundary in use cannot change; "
+                             "clear the boundaries and add them again")
+        self._velocity = vector3("LBBoundary", "velocity", value)
+
     def _register(self, core):
-        self._index = core.add_boundary(self.shape._core, self.velocity)
+        self._index = core.add_boundary(self.shape._core, self._velocity)
         self._fluid = core
 
     def get_force(self):

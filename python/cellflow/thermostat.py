@@ -52,8 +52,10 @@ class Thermostat:
             particle's own reaction (implicit), the mid-step fluid velocity
             that matches v(t + dt/2). See ``doc/coupling.md``.
 
-        The explicit friction step needs gamma dt / m < 2 (m the node mass);
-        this is checked when a run starts.
+        The explicit friction step needs gamma dt (1/m + (8/27)/(rho agrid^3))
+        < 2 (m the node mass; "consistent": gamma dt / m < 2); this is checked
+        when a run starts. Calling set_lb again changes gamma and the scheme
+        but keeps the per-type frictions of :meth:`set_lb_friction`.
         """
         p = parse("Thermostat.set_lb", kwargs, required=("LB_fluid", "gamma"),
                   optional={"scheme": "espresso"})

@@ -199,3 +199,32 @@ def test_cell_observables_and_lb_snapshots(tmp_path):
         assert f["step_15/velocity"].shape == (12, 12, 14, 3)
     with pytest.raises(ValueError, match="snapshot 'step_15' already"):
         cellflow.io.write_lb_snapshot(s.lb, tmp_path / "lb.h5")
+
+
+def test_review_regressions(tmp_path):
+    # a boundary in use keeps its velocity (the core cannot follow a change)
+    s = make_system(thermal=False)
+    with pytest.raises(ValueError, match="velocity of a boundary in use"):
+        s.lb.boundaries[1].velocity = [0, 0.03, 0]
+    # an empty system has nothing to write, and no half-made file is left
+    empty = cellflow.System(box_l=[5.0] * 3, time_step=0.1)
+    with pytest.raises(ValueError, match="no particles"):
+        cellflow.io.H5mdTrajectory(empty, tmp_path / "e.h5")
+    assert not (tmp_path / "e.h5").exists()
+    # bad axes are refused before anything is registered
+    with pytest.raises(ValueError, match="'flow_axis' must be <= 2"):
+        cellflow.io.CellObservables(s, tmp_path / "c.h5", flow_axis=5)
+    assert s._outputs == []
+    # appending after a restart drops the frames written after the checkpoint
+    traj = cellflow.io.H5mdTrajectory(s, tmp_path / "t.h5", every=10)
+    s.integrator.run(10)
+    checkpoint.save(s, tmp_path / "run.chk")
+    s.integrator.run(20)
+    traj.close()
+    b = checkpoint.load(tmp_path / "run.chk")
+    again = cellflow.io.H5mdTrajectory(b, tmp_path / "t.h5", every=10, mode="a")
+    b.integrator.run(20)
+    again.close()
+    with h5py.File(tmp_path / "t.h5", "r") as f:
+        assert list(f["particles/all/position/step"][:]) == [0, 10, 20, 30]
+        assert [x.decode() for x in f["particles/all/box"].attrs["boundary"]] == ["periodic"] * 3

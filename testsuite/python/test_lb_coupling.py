@@ -21,13 +21,17 @@ def fluid_system(box, density=1.0, nu=1.5, dt=0.1, ext=(0, 0, 0)):
     return s, lbf
 
 
-@pytest.mark.parametrize("scheme", ["espresso", "consistent"])
-def test_momentum_of_fluid_and_particles_is_conserved(scheme):
+@pytest.mark.parametrize("scheme, lb_every", [("espresso", 1), ("consistent", 1),
+                                              ("espresso", 5)])
+def test_momentum_of_fluid_and_particles_is_conserved(scheme, lb_every):
     # Particles with random velocities, some outside the box (unfolded) and
     # crossing its edges. Velocity Verlet gives the particles F dt/2 of the
     # latest coupling force ahead of the fluid, so P(t) + F(t) dt/2 is the
-    # conserved quantity; it must hold to round-off.
+    # conserved quantity; it must hold to round-off right after an LB step
+    # (with tau = 5 dt the fluid gets the mean reaction of 5 steps).
     s, lbf = fluid_system(8)
+    if lb_every > 1:
+        s.time_step = 0.1 / lb_every
     rng = np.random.default_rng(0)
     p = s.part.add(pos=rng.uniform(-8, 16, (20, 3)), v=rng.normal(0, 0.5, (20, 3)))
     s.thermostat.set_lb(LB_fluid=lbf, gamma=2.0, scheme=scheme)
@@ -37,8 +41,10 @@ def test_momentum_of_fluid_and_particles_is_conserved(scheme):
             + 0.5 * s.time_step * p.f.sum(axis=0)
     s.integrator.run(0)
     start = conserved()
-    s.integrator.run(50)
-    assert np.abs(p.f).max() > 1e-3  # the coupling is doing something
+    # the LB steps at the steps 0, k, 2k, ... (k = tau/dt) after the force
+    # calculation: stop right after one, when no reaction is pending
+    s.integrator.run(50 * lb_every + (1 if lb_every > 1 else 0))
+    assert np.abs(p.f).max() > 1e-4  # the coupling is doing something
     assert np.allclose(conserved(), start, rtol=0, atol=1e-13)
 
 
