@@ -21,7 +21,6 @@ Run:  ./build/cellflow samples/ellipsoids.py [--xi-ref 1.82] [--box 40] [--balan
 """
 
 import argparse
-import math
 import os
 
 from cellflow import calibration, friction
@@ -31,15 +30,6 @@ from cellflow.units import PAPER as si
 # Table 2: type, nodes, a (um), b (um)
 TABLE2 = (("oblate", 594, 3.0, 1.5), ("oblate", 130, 4.0, 1.0), ("oblate", 1026, 6.0, 1.5),
           ("prolate", 130, 5.0, 8.75), ("prolate", 622, 3.0, 4.5), ("prolate", 986, 6.0, 10.5))
-
-
-def spheroid_surface(a, b):
-    """Surface of the smooth spheroid (Table 2's S)."""
-    if b > a:
-        e = math.sqrt(1 - a * a / (b * b))
-        return 2 * math.pi * a * a * (1 + b / (a * e) * math.asin(e))
-    e = math.sqrt(1 - b * b / (a * a))
-    return 2 * math.pi * a * a * (1 + (1 - e * e) / e * math.atanh(e))
 
 
 def stable_node_mass(xi, edge, kb=0.5, dt=0.1, mass=0.25, margin=1.2):
@@ -82,7 +72,7 @@ def main(argv=None):
     results = []
     for row in rows:
         kind, n, a, b = TABLE2[row - 1]
-        S = spheroid_surface(a, b)
+        S = meshes.spheroid_surface(a, b)
         xi = friction.friction_for_mesh(args.xi_ref, n, S)
         mesh = meshes.spheroid(a, b, axis=2, n_nodes=n)
         for flow in args.flows.split(","):

@@ -13,17 +13,6 @@ from cellflow.oif import meshes
 from scipy.integrate import quad
 
 
-def spheroid_surface(a, b):
-    """Exact surface of a spheroid, radius a of the circular section, semi-axis b."""
-    if abs(a - b) < 1e-12:
-        return 4 * math.pi * a * a
-    if b > a:
-        e = math.sqrt(1 - a * a / (b * b))
-        return 2 * math.pi * a * a * (1 + b / (a * e) * math.asin(e))
-    e = math.sqrt(1 - b * b / (a * a))
-    return 2 * math.pi * a * a * (1 + (1 - e * e) / e * math.atanh(e))
-
-
 def evans_fung(diameter=7.82):
     """Surface and volume of the Evans-Fung shape (numerical quadrature)."""
     r0 = diameter / 2
@@ -50,7 +39,7 @@ def main():
                           ("prolate", 130, 5, 8.75), ("prolate", 622, 3, 4.5),
                           ("prolate", 986, 6, 10.5)):
         rows.append((f"{kind} a={a} b={b}", meshes.spheroid(a, b, n_nodes=n),
-                     spheroid_surface(a, b), 4 / 3 * math.pi * a * a * b))
+                     meshes.spheroid_surface(a, b), 4 / 3 * math.pi * a * a * b))
     s_rbc, v_rbc = evans_fung()
     for n in (374, 393):
         rows.append((f"RBC D=7.82", meshes.red_blood_cell(n), s_rbc, v_rbc))

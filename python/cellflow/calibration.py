@@ -170,6 +170,32 @@ def _progress(progress, text):
         print(text, file=sys.stderr, flush=True)
 
 
+def _run_until_steady(system, steps, max_time, window, tol, sample_once):
+    """Run in chunks of ``steps``; after each, ``sample_once()`` returns the
+    observed value. Stops when the last ``window`` samples are steady (see
+    :func:`_steady`). Returns (value, times, series, converged)."""
+    times, series, value = [], [], None
+    while system.time < max_time:
+        system.integrator.run(steps)
+        times.append(system.time)
+        series.append(sample_once())
+        value = _steady(series, window, tol)
+        if value is not None:
+            break
+    converged = value is not None
+    if not converged:
+        value = float(np.mean(series[-window:]))
+    return float(value), np.array(times), np.array(series), converged
+
+
+def _report(progress, result, symbol):
+    _progress(progress, f"  {result.experiment.replace('_', ' '):<18} xi = {result.friction:.4g}: "
+              f"{symbol} = {result.value:.5g} (target {result.target:.5g}, "
+              f"{100 * result.relative_error:+.2f}%)"
+              f"{'' if result.converged else ' NOT converged'}")
+    return result
+
+
 def terminal_velocity(setup, force=0.4, friction=1.82, max_time=3000.0, sample=10.0,
                       window=40, tol=1e-3, progress=False):
     """Terminal-velocity experiment: total force ``force`` on the cell along
@@ -181,28 +207,18 @@ def terminal_velocity(setup, force=0.4, friction=1.82, max_time=3000.0, sample=1
     cell.set_total_force(force * e)
     if setup.boundary == "periodic":
         lbf.ext_force_density = -force * e / setup.box ** 3
-    steps = max(1, int(round(sample / setup.time_step)))
-    times, series, value = [], [], None
-    while system.time < max_time:
-        system.integrator.run(steps)
+
+    def relative_velocity():
         v = cell.get_velocity()
         if setup.boundary == "periodic":
             v = v - lbf.total_momentum() / lbf.total_mass()
-        times.append(system.time)
-        series.append(float(v @ e))
-        value = _steady(series, window, tol)
-        if value is not None:
-            break
-    converged = value is not None
-    if not converged:
-        value = float(np.mean(series[-window:]))
-    result = ExperimentResult("terminal_velocity", friction, float(value),
-                              force / setup.drag_coefficient(), np.array(times),
-                              np.array(series), converged)
-    _progress(progress, f"  terminal velocity  xi = {friction:.4g}: v = {result.value:.5g} "
-              f"(target {result.target:.5g}, {100 * result.relative_error:+.2f}%)"
-              f"{'' if converged else ' NOT converged'}")
-    return result
+        return float(v @ e)
+    steps = max(1, int(round(sample / setup.time_step)))
+    value, times, series, converged = _run_until_steady(system, steps, max_time, window, tol,
+                                                        relative_velocity)
+    result = ExperimentResult("terminal_velocity", friction, value,
+                              force / setup.drag_coefficient(), times, series, converged)
+    return _report(progress, result, "v")
 
 
 def balancing_force(setup, velocity=0.01, friction=1.82, max_time=3000.0, sample=10.0,
@@ -215,30 +231,20 @@ def balancing_force(setup, velocity=0.01, friction=1.82, max_time=3000.0, sample
     ``velocity``). Convergence as in :func:`terminal_velocity`, on the force."""
     system, lbf, cell, e = setup.build(friction, fluid_velocity=velocity)
     c = setup.drag_coefficient()
-    steps = max(1, int(round(sample / setup.time_step)))
-    hold = 0.0
-    times, series, value = [], [], None
-    while system.time < max_time:
-        system.integrator.run(steps)
-        v = float(cell.get_velocity() @ e)
-        hold += c * v
-        cell.set_total_force(-hold * e)
+    hold = [0.0]
+
+    def control():
+        hold[0] += c * float(cell.get_velocity() @ e)
+        cell.set_total_force(-hold[0] * e)
         if setup.boundary == "periodic":
-            lbf.ext_force_density = hold * e / setup.box ** 3
-        times.append(system.time)
-        series.append(hold)
-        value = _steady(series, window, tol)
-        if value is not None:
-            break
-    converged = value is not None
-    if not converged:
-        value = float(np.mean(series[-window:]))
-    result = ExperimentResult("balancing_force", friction, float(value), c * velocity,
-                              np.array(times), np.array(series), converged)
-    _progress(progress, f"  balancing force    xi = {friction:.4g}: F = {result.value:.5g} "
-              f"(target {result.target:.5g}, {100 * result.relative_error:+.2f}%)"
-              f"{'' if converged else ' NOT converged'}")
-    return result
+            lbf.ext_force_density = hold[0] * e / setup.box ** 3
+        return hold[0]
+    steps = max(1, int(round(sample / setup.time_step)))
+    value, times, series, converged = _run_until_steady(system, steps, max_time, window, tol,
+                                                        control)
+    result = ExperimentResult("balancing_force", friction, value, c * velocity, times, series,
+                              converged)
+    return _report(progress, result, "F")
 
 
 @dataclass

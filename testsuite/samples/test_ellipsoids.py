@@ -10,7 +10,7 @@ def test_formula_14_gives_the_prolate_the_error_of_the_sphere(tmp_path):
     # targets by about the same. Measured: sphere +10.70%, prolate +7.03%
     # (difference -3.7%; the paper's Table 3 has up to 4%). Bound 6%.
     sample = load("ellipsoids")
-    assert abs(sample.spheroid_surface(3.0, 4.5) - 152.26) < 0.005  # Table 2's S
+    assert abs(sample.meshes.spheroid_surface(3.0, 4.5) - 152.26) < 0.005  # Table 2's S
     ref, results = sample.main(["--only", "5", "--flows", "axial", "--out", str(tmp_path)])
     (row, flow, r), = results
     assert r.converged and ref.converged

@@ -36,6 +36,12 @@ from .mesh_io import read_mesh, validate_mesh, write_vtk_polydata
 _MODULI = ("ks", "kslin", "kb", "kal", "kag", "kv", "kvisc")
 
 
+def _half_extents(points, directions):
+    """Half of max - min of the points projected on each direction (columns)."""
+    proj = points @ directions
+    return 0.5 * (proj.max(axis=0) - proj.min(axis=0))
+
+
 class OifCellType:
     """A membrane mesh with its elastic moduli.
 
@@ -243,8 +249,7 @@ class OifCell:
         half extent along each (half of max - min of the node projections)."""
         values, vectors = np.linalg.eigh(self.gyration_tensor())
         vectors = vectors[:, np.argsort(values)[::-1]]
-        proj = (self.nodes.pos - self.get_origin()) @ vectors
-        return 0.5 * (proj.max(axis=0) - proj.min(axis=0)), vectors
+        return _half_extents(self.nodes.pos - self.get_origin(), vectors), vectors
 
     def taylor_deformation(self, plane=None):
         """D = (L - B)/(L + B) with L, B the largest and smallest half extents
@@ -254,10 +259,8 @@ class OifCell:
             a = self.principal_axes()[0]
             return float((a[0] - a[-1]) / (a[0] + a[-1]))
         i, j = plane
-        g = self.gyration_tensor()[np.ix_([i, j], [i, j])]
-        vectors = np.linalg.eigh(g)[1]
-        proj = (self.nodes.pos - self.get_origin())[:, [i, j]] @ vectors
-        a = 0.5 * (proj.max(axis=0) - proj.min(axis=0))
+        vectors = np.linalg.eigh(self.gyration_tensor()[np.ix_([i, j], [i, j])])[1]
+        a = _half_extents((self.nodes.pos - self.get_origin())[:, [i, j]], vectors)
         return float((a.max() - a.min()) / (a.max() + a.min()))
 
     def inclination_angle(self, flow_axis=0, gradient_axis=2):

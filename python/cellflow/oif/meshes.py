@@ -411,3 +411,19 @@ def write_mesh(nodes, triangles, nodes_file, triangles_file):
 
 def _rows_text(data, fmt):
     return "".join(" ".join(fmt % x for x in row) + "\n" for row in data)
+
+
+def spheroid_surface(a, b):
+    """Surface of the smooth spheroid with radius ``a`` of the circular cross
+    section and semi-axis ``b`` along the symmetry axis (the S of the paper's
+    Table 2): 2 pi a^2 (1 + b/(a e) asin e), e^2 = 1 - a^2/b^2 (prolate), or
+    2 pi a^2 (1 + (1 - e^2)/e atanh e), e^2 = 1 - b^2/a^2 (oblate)."""
+    a = _check_length("spheroid_surface", "a", a)
+    b = _check_length("spheroid_surface", "b", b)
+    if abs(a - b) < 1e-12 * a:
+        return 4.0 * math.pi * a * a
+    if b > a:
+        e = math.sqrt(1.0 - a * a / (b * b))
+        return 2.0 * math.pi * a * a * (1.0 + b / (a * e) * math.asin(e))
+    e = math.sqrt(1.0 - b * b / (a * a))
+    return 2.0 * math.pi * a * a * (1.0 + (1.0 - e * e) / e * math.atanh(e))
