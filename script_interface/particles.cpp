@@ -186,9 +186,6 @@ void bind_particles(py::module_ &m, py::class_<System, std::shared_ptr<System>> 
   def_vector_field<&Particles::vel>(c, "v");
   def_vector_field<&Particles::force>(c, "f", false); // the force calculation owns it
   def_vector_field<&Particles::ext_force>(c, "ext_force");
-  m.def("langevin_gaussian", [](std::uint64_t seed, long long step, int particle, int component) {
-    return Langevin(0., 1., seed).gaussian(step, particle, component);
-  });
 }
 
 } // namespace cellflow::bindings

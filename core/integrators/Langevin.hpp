@@ -17,7 +17,7 @@ struct Langevin {
   Langevin(double kT, double gamma, std::uint64_t seed);
 
   void add_forces(Particles &p, long long step, double dt) const;
-  /// Standard normal number for (step, particle, component); for the tests.
+  /// Standard normal number for (step, particle, component).
   double gaussian(long long step, int particle, int component) const;
 
   double kT, gamma;
