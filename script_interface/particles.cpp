@@ -52,7 +52,7 @@ void def_vector_field(py::class_<System, std::shared_ptr<System>> &c, char const
 }
 } // namespace
 
-void bind_particles(py::module_ &m, py::class_<System, std::shared_ptr<System>> &c) {
+void bind_particles(py::module_ &, py::class_<System, std::shared_ptr<System>> &c) {
   c.def_property_readonly("n_particles", [](System const &s) { return s.particles().size(); })
       .def(
           "add_particles",
