@@ -4,12 +4,17 @@
 The paper's set-up in SI units: a 20 um gap, suspending medium with
 rho = 1045 kg/m^3 and eta = 10.7 mPa s, lattice spacing 2 um, time step
 0.1 us, wall speeds up to 0.002 m/s (shear rates 0-200 1/s, gamma_dot = 2 v0 / h).
-This sample builds that shear cell with an empty fluid (the red blood cell
-joins it once the membrane model lands), runs it to steady state, compares
-the measured shear rate with 2 v0 / h and the start-up with the analytic
-series solution, and writes the profile (PNG), the field (VTK) and a table.
+This sample builds that shear cell, runs it to steady state, compares the
+measured shear rate with 2 v0 / h and the start-up with the analytic series
+solution, and writes the profile (PNG), the field (VTK) and a table. With
+``--sphere`` the paper's reference sphere (393 nodes, radius 4 um, stiff
+moduli, friction of formula (14) with the paper's xi_ref = 9.57 for this
+medium) sits at the centre: a torque-free sphere in shear flow spins at
+gamma_dot / 2 (Jeffery 1922), a little less between close walls; the sample
+prints its membrane's angular velocity. (The tank-treading red blood cell of
+Figure 7 needs ~10^6 steps per shear rate and is not a sample yet.)
 
-Run:  ./build/cellflow samples/shear_flow.py [--v0 0.002] [--steps 4000] [--out out/shear]
+Run:  ./build/cellflow samples/shear_flow.py [--v0 0.002] [--steps 4000] [--sphere] [--out out/shear]
 """
 
 import argparse
@@ -36,6 +41,29 @@ def build(v0_si=0.002, gap_um=20.0, agrid=2.0, tau=0.1, width_um=20.0):
     return system, lbf, gap_um, v0
 
 
+def add_sphere(system, lbf, xi_ref=9.57, node_mass=1.0):
+    """The reference sphere at the box centre, coupled with formula (14).
+
+    Node mass 1 pg: xi = 9.57 with the paper's 0.25 pg would break the explicit
+    coupling's stability limit (the spin does not depend on the mass)."""
+    from cellflow import friction
+    from cellflow.oif import OifCell, OifCellType, meshes
+    cell_type = OifCellType(system=system, mesh=meshes.sphere(393, 4.0), ks=1.0, kb=0.5,
+                            kal=0.2, kag=5.0, kv=10.0)
+    cell = OifCell(cell_type=cell_type, particle_type=0, origin=system.box_l / 2,
+                   particle_mass=node_mass)
+    system.thermostat.set_lb(LB_fluid=lbf, gamma=friction.friction_for_mesh(
+        xi_ref, cell.get_n_nodes(), 4 * np.pi * 16.0))
+    return cell
+
+
+def spin(cell):
+    """Mean angular velocity of the membrane nodes about y (the vorticity axis)."""
+    r = cell.nodes.pos - cell.get_origin()
+    v = cell.nodes.v - cell.get_velocity()
+    return float(np.mean(np.cross(r, v)[:, 1] / (r[:, 0] ** 2 + r[:, 2] ** 2)))
+
+
 def couette_startup(zeta, t, nu, gap, v0, modes=200):
     """u(zeta, t) for walls at zeta = 0, 1 started impulsively at -v0, +v0."""
     n = np.arange(1, modes + 1)[:, None]
@@ -52,9 +80,11 @@ def main(argv=None):
     parser.add_argument("--steps", type=int, default=4000, help="time steps of 0.1 us")
     parser.add_argument("--out", default="out/shear_flow", help="output folder")
     parser.add_argument("--no-plot", action="store_true")
+    parser.add_argument("--sphere", action="store_true", help="add the reference sphere")
     args = parser.parse_args(argv)
 
     system, lbf, gap, v0 = build(v0_si=args.v0)
+    cell = add_sphere(system, lbf) if args.sphere else None
     nu = lbf.kinematic_viscosity
     print(f"shear cell: gap {gap} um, nodes {lbf.shape}, nu = {nu:.3f} um^2/us, "
           f"v0 = {args.v0} m/s, target shear rate {2 * args.v0 / (gap * 1e-6):.1f} 1/s")
@@ -71,6 +101,9 @@ def main(argv=None):
     print(f"t = {system.time:.0f} us: shear rate {rate:.2f} 1/s (2 v0/h = {target:.2f}), "
           f"max deviation from the analytic profile {np.abs(u - exact).max() / v0:.2e} v0")
 
+    if cell is not None:
+        omega = spin(cell) * 1e6  # 1/us -> 1/s
+        print(f"sphere spin {omega:.2f} 1/s = {omega / (target / 2):.4f} gamma_dot/2")
     os.makedirs(args.out, exist_ok=True)
     np.savetxt(os.path.join(args.out, "profile.dat"), np.column_stack([z[inner], u, exact]),
                header="z_um u_x_sim u_x_analytic (um/us = m/s)")
@@ -89,6 +122,8 @@ def main(argv=None):
         fig.tight_layout()
         fig.savefig(os.path.join(args.out, "profile.png"), dpi=120)
     print(f"wrote {args.out}/profile.dat, flow.vti" + ("" if args.no_plot else ", profile.png"))
+    if cell is not None:
+        return rate, target, spin(cell) * 1e6
     return rate, target
 
 

@@ -29,3 +29,16 @@ def test_steady_shear_rate(tmp_path):
     # the linear Couette profile is exact on the lattice: converged to 1e-6
     assert rate == pytest.approx(target, rel=1e-6)
     assert (tmp_path / "flow.vti").exists() and (tmp_path / "profile.dat").exists()
+
+
+def test_sphere_spins_at_half_the_shear_rate(tmp_path):
+    # Jeffery: a torque-free sphere in simple shear rotates at gamma_dot / 2.
+    # Between walls 20 um apart (R / half-gap = 0.4) and with a staircase
+    # lattice of 2 um it spins a little slower: measured 0.983 gamma_dot/2
+    # after 300 us (0.980 after 600 us; 0.988 with half the friction, since a
+    # freely rotating body needs little force from the fluid). Bound: 0.95 to
+    # 1.0; a coupling with a wrong sign or velocity level would be far off.
+    sample = load("shear_flow")
+    rate, target, omega = sample.main(["--steps", "3000", "--sphere", "--out", str(tmp_path),
+                                       "--no-plot"])
+    assert 0.95 < omega / (target / 2) < 1.0
