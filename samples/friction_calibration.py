@@ -8,14 +8,18 @@ scans xi (Figure 2: terminal velocity and balancing force against xi), then
 finds xi where each experiment meets its analytic target (bisection /
 false position) and compares with the paper's xi_ref = 1.82 nN s/m.
 
-Default (about a minute on 2 cores): CellFlow's own 393-node mesh in a
+Default (about 1.5 minutes on 2 cores): CellFlow's own 393-node mesh in a
 periodic 32 um box, targets with Hasimoto's correction. ``--boundary walls``:
 a closed box like the paper's (walls at rest, or moving at v0 for the
 balancing force) with plain Stokes targets, as the paper did; ``--full``: the
 paper's 200 um closed box (8 million nodes, hours).
 
-The explicit coupling with 0.25 pg nodes becomes unstable at about
-xi = 3.3 for this sphere; the calibration stays below ``--xi-max``.
+The explicit coupling with the paper's 0.25 pg nodes becomes unstable at
+about xi = 3.3 for this sphere, just below the value an unbounded fluid needs
+(about 3.35), so the default uses 1 pg nodes, stable beyond it: the terminal
+velocity and the balancing force do not depend on the mass
+(``--node-mass 0.25 --xi-max 3`` for the paper's nodes). The calibration
+stays below ``--xi-max``.
 
 Run:  ./build/cellflow samples/friction_calibration.py [--box 32] [--boundary walls]
                        [--mesh paper] [--scheme consistent] [--full]
@@ -48,10 +52,12 @@ def reference_mesh(kind):
 
 
 def make_setup(box=32.0, boundary="periodic", mesh="generated", scheme="espresso",
-               dynamic_viscosity=1.5375e-3):
+               dynamic_viscosity=1.5375e-3, node_mass=0.25):
     """The reference sphere experiment in simulation units (um, us, pg)."""
-    return calibration.reference_setup(reference_mesh(mesh), box, boundary, scheme,
-                                       dynamic_viscosity)
+    setup = calibration.reference_setup(reference_mesh(mesh), box, boundary, scheme,
+                                        dynamic_viscosity)
+    setup.node_mass = node_mass  # pg; v_inf and F_A do not depend on it
+    return setup
 
 
 def plot(path, scan, tv, bf):
@@ -78,11 +84,12 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--box", type=float, default=32.0, help="box edge in um")
     parser.add_argument("--boundary", choices=("periodic", "walls"), default="periodic")
-    parser.add_argument("--xi-max", type=float, default=3.0,
+    parser.add_argument("--node-mass", type=float, default=1.0, help="pg (the paper: 0.25)")
+    parser.add_argument("--xi-max", type=float, default=4.5,
                         help="upper end of the calibration bracket (stability)")
     parser.add_argument("--mesh", choices=("generated", "paper"), default="generated")
     parser.add_argument("--scheme", choices=("espresso", "consistent"), default="espresso")
-    parser.add_argument("--scan", default="1.0,1.5,1.82,2.5,3.0",
+    parser.add_argument("--scan", default="1.0,1.5,1.82,2.5,3.0,3.5,4.0",
                         help="xi values of the Figure 2 scan "
                         "('' to skip)")
     parser.add_argument("--tol", type=float, default=2e-3, help="relative tolerance on the target")
@@ -94,10 +101,10 @@ def main(argv=None):
     args = parser.parse_args(argv)
 
     box, boundary = (200.0, "walls") if args.full else (args.box, args.boundary)
-    setup = make_setup(box, boundary, args.mesh, args.scheme)
+    setup = make_setup(box, boundary, args.mesh, args.scheme, node_mass=args.node_mass)
     force, velocity = si.force(0.4e-9), si.velocity(0.01)
     print(f"reference sphere: {setup.n_nodes()} nodes ({args.mesh} mesh), box {box:g} um "
-          f"({boundary}), scheme {args.scheme}")
+          f"({boundary}), scheme {args.scheme}, node mass {args.node_mass} pg")
     print(f"targets: v_inf = {force / setup.drag_coefficient():.6f} m/s, "
           f"F_A = {setup.drag_coefficient() * velocity:.4f} nN "
           f"(unbounded Stokes: 0.003451 m/s, 1.159 nN)")
@@ -110,7 +117,7 @@ def main(argv=None):
                                                  progress=True)))
     if args.no_calibrate:
         return {"scan": scan}
-    bracket = (1.0, args.xi_max)
+    bracket = (min(1.0, args.xi_max / 2), args.xi_max)
     tv = calibration.calibrate_friction(setup, "terminal_velocity", bracket, force=force,
                                         tol=args.tol)
     bf = calibration.calibrate_friction(setup, "balancing_force", bracket, velocity=velocity,
