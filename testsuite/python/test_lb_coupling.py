@@ -153,3 +153,32 @@ def test_bad_coupling_input():
         s.integrator.run(1)
     s.thermostat.set_lb(LB_fluid=lbf, gamma=3.0)  # 1.5: runs (as in ESPResSo)
     s.integrator.run(10)
+
+
+def test_momentum_next_to_walls_goes_to_fluid_or_wall():
+    # Particles within one lattice spacing of two no-slip walls: their
+    # stencils include boundary nodes, which are left out of interpolation and
+    # spreading. No momentum may vanish into the solid: particles + fluid +
+    # the impulse the walls took (momentum exchange) is conserved to round-off.
+    s = cellflow.System(box_l=[8, 8, 10], time_step=0.1)
+    lbf = cellflow.lb.LBFluid(agrid=1, tau=0.1, density=1.0, kinematic_viscosity=1.0)
+    s.lb = lbf
+    walls = [lbf.add_boundary(cellflow.shapes.Wall(normal=[0, 0, 1], dist=1.0)),
+             lbf.add_boundary(cellflow.shapes.Wall(normal=[0, 0, -1], dist=-9.0))]
+    rng = np.random.default_rng(1)
+    z = np.r_[rng.uniform(1.05, 1.6, 10), rng.uniform(8.4, 8.95, 10)]
+    p = s.part.add(pos=np.column_stack([rng.uniform(0, 8, 20), rng.uniform(0, 8, 20), z]),
+                   v=rng.normal(0, 0.3, (20, 3)) * [1, 1, 0])
+    s.thermostat.set_lb(LB_fluid=lbf, gamma=2.0)
+
+    def conserved():
+        return (p.mass[:, None] * p.v).sum(axis=0) + lbf.total_momentum() \
+            + 0.5 * s.time_step * p.f.sum(axis=0)
+    s.integrator.run(0)
+    start = conserved()
+    impulse = np.zeros(3)
+    for _ in range(50):
+        s.integrator.run(1)
+        impulse += sum(w.get_force() for w in walls) * lbf.tau
+    assert np.abs(impulse).max() > 0.1  # the walls really take momentum
+    assert np.allclose(conserved() + impulse, start, rtol=0, atol=1e-12)
