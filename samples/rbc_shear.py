@@ -42,7 +42,7 @@ TRAN_SON_TAY = np.array([(28.6, 6.22, 12.8), (42.9, 9.42, 13.0), (57.1, 12.7, 13
                          (114.3, 24.6, 12.5), (171.4, 37.4, 12.7)])
 
 
-def build(shear_rate, xi_factor=1.0):
+def build(shear_rate, xi_factor=1.0, node_mass=1.0):
     """The shear cell with the cell at its centre; shear_rate in 1/s."""
     rho = si.density(1045.0)
     nu = si.dynamic_viscosity(10.7e-3) / rho
@@ -57,7 +57,7 @@ def build(shear_rate, xi_factor=1.0):
     cell_type = OifCellType(system=system, mesh=meshes.red_blood_cell(393, 7.82, axis=1),
                             **MODULI)
     cell = OifCell(cell_type=cell_type, particle_type=0, origin=np.array(box) / 2,
-                   particle_mass=1.0)
+                   particle_mass=node_mass)
     xi = xi_factor * friction.friction_for_mesh(XI_REF, cell.get_n_nodes(), cell_type.surface)
     system.thermostat.set_lb(LB_fluid=lbf, gamma=xi)
     return system, cell, xi
@@ -70,9 +70,9 @@ def membrane_frequency(cell):
     return float(np.mean(np.cross(r, v)[:, 1] / (r[:, 0] ** 2 + r[:, 2] ** 2)))
 
 
-def run(shear_rate, strain, xi_factor=1.0, progress=True):
+def run(shear_rate, strain, xi_factor=1.0, node_mass=1.0, progress=True):
     """Time series (t in ms, f in rad/s, inclination in degrees, D)."""
-    system, cell, xi = build(shear_rate, xi_factor)
+    system, cell, xi = build(shear_rate, xi_factor, node_mass)
     total_us = strain / shear_rate * 1e6
     chunk = max(1, int(round(0.02 * total_us / system.time_step)))  # 50 samples
     rows = []
@@ -93,13 +93,15 @@ def main(argv=None):
     parser.add_argument("--strain", type=float, default=6.0, help="run length in strain units")
     parser.add_argument("--xi-factor", type=float, default=1.0,
                         help="multiply the friction of formula (14) (the paper: 0.5, 1, 1.5)")
+    parser.add_argument("--node-mass", type=float, default=1.0,
+                        help="pg; 2 for --xi-factor 1.5 (the coupling is unstable with 1)")
     parser.add_argument("--out", default="out/rbc_shear")
     parser.add_argument("--no-plot", action="store_true")
     args = parser.parse_args(argv)
     os.makedirs(args.out, exist_ok=True)
     results = []
     for rate in [float(r) for r in args.shear_rates.split(",")]:
-        rows, xi = run(rate, args.strain, args.xi_factor)
+        rows, xi = run(rate, args.strain, args.xi_factor, args.node_mass)
         last = rows[-len(rows) // 5:]  # the last fifth: steady tank-treading
         f, angle, d = last[:, 1].mean(), last[:, 2].mean(), last[:, 3].mean()
         results.append((rate, f, angle, d))
