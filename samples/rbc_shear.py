@@ -15,7 +15,9 @@ the Taylor deformation, against the measurements of Tran-Son-Tay et al.
 
 Node mass 1 pg: xi ~ 8 would break the explicit coupling with 0.25 pg.
 Default: gamma_dot = 200 1/s for 6 strain units (30 ms, 3 10^5 steps,
-about 2 minutes); ``--shear-rates 50,100,150,200`` for Figure 7 (longer).
+about 2.5 minutes): 0.212 gamma_dot, 13.0 deg. Lower shear rates need more
+strain units to settle (100 1/s: 12, giving 0.214 gamma_dot and 12.5 deg);
+``--shear-rates 50,100,150,200 --strain 12`` for Figure 7 (long).
 
 Run:  ./build/cellflow samples/rbc_shear.py [--shear-rates 200] [--strain 6] [--xi-factor 1]
 """
