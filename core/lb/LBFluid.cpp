@@ -474,6 +474,11 @@ Vector3d LBFluid::node_velocity(Vector3i const &node) const {
   std::ptrdiff_t const idx = local_index(node);
   if (!is_fluid(idx))
     return m_boundaries[m_boundary[idx]].velocity;
+  auto const [rho, j] = moments(idx);
+  return (j + 0.5 * node_force_lu(idx)) / rho / m_params.velocity_to_lu();
+}
+
+std::pair<double, Vector3d> LBFluid::moments(std::ptrdiff_t idx) const {
   Populations const n = gather(idx);
   double rho = m_rho0_lu;
   Vector3d j = Vector3d::Zero();
@@ -481,7 +486,7 @@ Vector3d LBFluid::node_velocity(Vector3i const &node) const {
     rho += n[i];
     j += n[i] * Vector3d(c[i][0], c[i][1], c[i][2]);
   }
-  return (j + 0.5 * node_force_lu(idx)) / rho / m_params.velocity_to_lu();
+  return {rho, j};
 }
 
 Populations LBFluid::node_populations(Vector3i const &node) const {
@@ -595,13 +600,7 @@ Vector3d LBFluid::interpolate_velocity(Vector3d const &pos, bool half_force,
   for (int k = 0; k < 8; ++k) {
     if (st.weight[k] == 0.)
       continue;
-    Populations const n = gather(st.index[k]);
-    double rho = m_rho0_lu;
-    Vector3d j = Vector3d::Zero();
-    for (int i = 0; i < Q; ++i) {
-      rho += n[i];
-      j += n[i] * Vector3d(c[i][0], c[i][1], c[i][2]);
-    }
+    auto [rho, j] = moments(st.index[k]);
     if (half_force)
       j += 0.5 * m_ext_force_lu;
     u += st.weight[k] * j / rho;

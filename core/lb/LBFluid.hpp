@@ -30,6 +30,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <utility>
 #include <vector>
 
 namespace cellflow::shapes {
@@ -137,6 +138,8 @@ private:
   void check_stability() const;
   std::ptrdiff_t local_index(Vector3i const &node) const;
   Populations gather(std::ptrdiff_t idx) const;
+  /// Density and momentum density sum n c of the pre-collision populations (lattice units).
+  std::pair<double, Vector3d> moments(std::ptrdiff_t idx) const;
   Vector3d node_force_lu(std::ptrdiff_t idx) const;
   bool is_fluid(std::ptrdiff_t idx) const { return m_mask[idx] != 0.; }
   double *pop(int buffer) { return m_pop[buffer].data(); }
