@@ -2,6 +2,7 @@
 
 #include "integrators/velocity_verlet.hpp"
 #include "utils/errors.hpp"
+#include "utils/parallel.hpp"
 
 #include <cmath>
 #include <sstream>
@@ -136,66 +137,31 @@ void System::check_explicit_stability() const {
   if (m_lb_coupling) {
     require(static_cast<bool>(m_lb), "LB coupling", "LB_fluid",
             "attached to the system (system.lb)", "None");
-    // The explicit friction step relaxes v - u with the rate xi (1/m + c),
-    // c = sum w^2/(rho a^3) the fluid's share, 8/27 of 1/(rho a^3) on average
-    // over positions (the consistent scheme treats it implicitly); forward
-    // Euler on it is unstable from 2 on. A necessary condition only: nodes
-    // that share lattice nodes act together, and a dense mesh can go unstable
-    // below it (then the fluid check stops the run with a SimulationError).
-    // With the paper's sphere it rejects xi = 6 (ESPResSo crashes there) and
-    // accepts its Table 2 value 4.14 for 0.25 pg nodes.
-    double const a = m_lb->params().agrid;
-    double const node_mass = m_lb->params().density * a * a * a * 27. / 8.;
-    bool const explicit_fluid = m_lb_coupling->scheme() == coupling::Scheme::espresso;
-    for (int i = 0; i < m_particles.size(); ++i) {
-      double const xi = m_lb_coupling->gamma_of(m_particles.type[i]);
-      double const rate = 1. / m_particles.mass[i] + (explicit_fluid ? 1. / node_mass : 0.);
-      double const ratio = xi * m_time_step * rate;
-      if (!(ratio < 2.)) {
-        std::ostringstream msg;
-        msg << "LB coupling: gamma * time_step * (1/mass"
-            << (explicit_fluid ? " + (8/27)/(rho agrid^3)" : "") << ") = " << ratio
-            << " for particle " << i << " (gamma " << xi << ", time_step " << m_time_step
-            << ", mass " << m_particles.mass[i];
-        if (explicit_fluid)
-          msg << ", rho agrid^3 " << node_mass * 8. / 27.;
-        msg << "); the explicit friction step is unstable from 2 on: use a smaller time step, "
-               "heavier nodes"
-            << (explicit_fluid ? " or scheme='consistent'" : "");
-        throw std::invalid_argument(msg.str());
-      }
-    }
+    m_lb_coupling->check_stability(m_particles, m_lb->params(), m_time_step);
   }
-  if (!m_langevin)
-    return;
-  // The friction step v -> v (1 - gamma dt/m) is unstable beyond gamma dt/m = 2.
-  for (int i = 0; i < m_particles.size(); ++i) {
-    double const ratio = m_langevin->gamma * m_time_step / m_particles.mass[i];
-    if (!(ratio < 2.)) {
-      std::ostringstream msg;
-      msg << "Langevin: gamma * time_step / mass = " << ratio << " for particle " << i << " (gamma "
-          << m_langevin->gamma << ", time_step " << m_time_step << ", mass " << m_particles.mass[i]
-          << "); the explicit friction step needs < 2";
-      throw std::invalid_argument(msg.str());
-    }
-  }
+  if (m_langevin)
+    m_langevin->check_stability(m_particles, m_time_step);
 }
 
 void System::force_calc(long long step, bool spread_to_fluid) {
   auto &p = m_particles;
+  int const n = p.size();
   // A failure below leaves partial forces: they must be recomputed next time.
   m_forces_valid = false;
   double const far = 1e12 * m_box_l.maxCoeff();
-  for (int i = 0; i < p.size(); ++i)
-    if (!p.pos[i].allFinite() || p.pos[i].cwiseAbs().maxCoeff() > far) {
-      std::ostringstream msg;
-      msg << "particle " << i << " (cell " << p.cell[i] << ") is at " << p.pos[i].transpose()
-          << " at step " << step << ": the run has become unstable (time step too large?)";
-      throw SimulationError(msg.str());
-    }
-  for (int i = 0; i < p.size(); ++i)
-    p.force[i] = p.ext_force[i];
-  for (int id = 0; id < n_cells(); ++id) {
+  int const lost = first_index(
+      n, [&](int i) { return !p.pos[i].allFinite() || p.pos[i].cwiseAbs().maxCoeff() > far; });
+  if (lost < n) {
+    std::ostringstream msg;
+    msg << "particle " << lost << " (cell " << p.cell[lost] << ") is at " << p.pos[lost].transpose()
+        << " at step " << step << ": the run has become unstable (time step too large?)";
+    throw SimulationError(msg.str());
+  }
+  p.force = p.ext_force;
+  // Each cell writes the forces of its own nodes only.
+  int const cells = n_cells();
+#pragma omp parallel for schedule(dynamic) if (cells > 1)
+  for (int id = 0; id < cells; ++id) {
     auto const view = cell_view(id);
     for (auto const &ia : m_cells[id].type->interactions())
       bonded::add_forces(ia, view);
@@ -205,13 +171,13 @@ void System::force_calc(long long step, bool spread_to_fluid) {
     m_langevin->add_forces(p, step, m_time_step);
   if (m_lb_coupling && m_lb)
     m_lb_coupling->add_forces(p, *m_lb, m_time_step, spread_to_fluid);
-  for (int i = 0; i < p.size(); ++i)
-    if (!p.force[i].allFinite()) {
-      std::ostringstream msg;
-      msg << "non-finite force on particle " << i << " (cell " << p.cell[i] << ") at step " << step
-          << "; the membrane is probably broken (time step too large?)";
-      throw SimulationError(msg.str());
-    }
+  int const broken = first_index(n, [&](int i) { return !p.force[i].allFinite(); });
+  if (broken < n) {
+    std::ostringstream msg;
+    msg << "non-finite force on particle " << broken << " (cell " << p.cell[broken] << ") at step "
+        << step << "; the membrane is probably broken (time step too large?)";
+    throw SimulationError(msg.str());
+  }
   m_forces_valid = true;
 }
 

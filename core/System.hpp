@@ -45,6 +45,7 @@ public:
   /// Write access; marks the forces as out of date.
   Particles &particles_mut() {
     m_forces_valid = false;
+    m_nonbonded.invalidate_pairs();
     return m_particles;
   }
 
@@ -66,6 +67,8 @@ public:
   /// @throws std::invalid_argument if the interaction reaches beyond half the box.
   void set_soft_sphere(int type1, int type2, nonbonded::SoftSphere const &ia);
   int add_constraint(std::shared_ptr<shapes::Shape const> shape, int particle_type);
+  /// Verlet skin of the pair list (negative: the default, a quarter of the range).
+  void set_skin(double skin) { m_nonbonded.set_skin(skin); }
   void set_langevin(std::optional<Langevin> thermostat);
   std::optional<Langevin> const &langevin() const { return m_langevin; }
   /// Couples all particles to the LB fluid (needs a fluid when the run starts).

@@ -1,7 +1,7 @@
 // The compiled extension cellflow._cellflow. No physics here: it only exposes
 // the core. std::invalid_argument and std::domain_error reach Python as
-// ValueError (pybind11's standard translation); SimulationError gets its own
-// Python class.
+// ValueError (pybind11's standard translation); SimulationError and
+// StabilityError (a ValueError) get their own Python classes.
 #include "bindings.hpp"
 
 #include "utils/errors.hpp"
@@ -14,12 +14,16 @@ PYBIND11_MODULE(_cellflow, m) {
   m.doc() = "CellFlow core bindings (use the cellflow package, not this module)";
   static py::exception<cellflow::SimulationError> simulation_error(m, "SimulationError",
                                                                    PyExc_RuntimeError);
+  static py::exception<cellflow::StabilityError> stability_error(m, "StabilityError",
+                                                                 PyExc_ValueError);
   py::register_exception_translator([](std::exception_ptr p) {
     try {
       if (p)
         std::rethrow_exception(p);
     } catch (cellflow::SimulationError const &e) {
       PyErr_SetString(simulation_error.ptr(), e.what());
+    } catch (cellflow::StabilityError const &e) {
+      PyErr_SetString(stability_error.ptr(), e.what());
     }
   });
   cellflow::bindings::bind_shapes(m);

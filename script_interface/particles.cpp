@@ -155,6 +155,9 @@ void bind_particles(py::module_ &, py::class_<System, std::shared_ptr<System>> &
              return py::dict(py::arg("a") = ia->a, py::arg("n") = ia->n,
                              py::arg("cutoff") = ia->cutoff, py::arg("offset") = ia->offset);
            })
+      .def("set_skin", &System::set_skin)
+      .def("skin", [](System const &s) { return s.nonbonded().skin(); })
+      .def("pair_list_builds", [](System const &s) { return s.nonbonded().pair_list_builds(); })
       .def("add_constraint", &System::add_constraint, py::arg("shape"), py::arg("particle_type"))
       .def("constraint_forces", [](System const &s) { return s.nonbonded().constraint_forces(); })
       .def("nonbonded_energy",

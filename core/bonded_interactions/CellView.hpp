@@ -5,7 +5,6 @@
 #include "oif/Mesh.hpp"
 #include "utils/Vector.hpp"
 
-#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -35,17 +34,21 @@ inline double triangle_area(Vector3d const &a, Vector3d const &b, Vector3d const
   return 0.5 * (b - a).cross(c - a).norm();
 }
 
-/// ESPResSo's object-in-fluid bending angle between triangles (a, b, c) and
-/// (b, c, d) sharing the edge b-c, in [0, 2 pi): pi for a flat membrane.
-/// N1 = (a-b) x (c-b), N2 = (c-b) x (d-b), phi = pi - acos(N1.N2/|N1||N2|),
-/// and phi -> 2 pi - phi when N1.(d-a) < 0.
+/// ESPResSo's object-in-fluid bending angle from the normals n1 = (a-b) x (c-b)
+/// and n2 = (c-b) x (d-b) of the triangles (a, b, c) and (b, c, d) sharing the
+/// edge b-c, in [0, 2 pi): pi for a flat membrane. phi = pi - angle(n1, n2),
+/// and phi -> 2 pi - phi when n1.(d-a) < 0. The angle between the normals is
+/// atan2(|n1 x n2|, n1.n2), accurate also near 0 and pi, where acos of the
+/// cosine loses half the digits.
+inline double dihedral_angle(Vector3d const &n1, Vector3d const &n2, Vector3d const &d_minus_a) {
+  double const phi = pi - std::atan2(n1.cross(n2).norm(), n1.dot(n2));
+  return n1.dot(d_minus_a) < 0. ? 2. * pi - phi : phi;
+}
+
+/// The bending angle of the edge b-c with wings a and d (see above).
 inline double dihedral_angle(Vector3d const &a, Vector3d const &b, Vector3d const &c,
                              Vector3d const &d) {
-  Vector3d const n1 = (a - b).cross(c - b);
-  Vector3d const n2 = (c - b).cross(d - b);
-  double const cosine = std::clamp(n1.dot(n2) / (n1.norm() * n2.norm()), -1., 1.);
-  double const phi = pi - std::acos(cosine);
-  return n1.dot(d - a) < 0. ? 2. * pi - phi : phi;
+  return dihedral_angle((a - b).cross(c - b), (c - b).cross(d - b), d - a);
 }
 
 /// Reference geometry of a mesh placed at @p pos (node k at pos[k]).

@@ -29,8 +29,8 @@ void OifGlobalForces::add_forces(CellView const &cell) const {
   double const volume_strain = (sv.volume - cell.reference.volume) / cell.reference.volume;
   Vector3d const *x = cell.pos;
   for (auto const &t : cell.mesh.triangles()) {
-    Vector3d const &p0 = x[t[0]], &p1 = x[t[1]], &p2 = x[t[2]];
-    Vector3d const normal2 = (p1 - p0).cross(p2 - p0); // outward, |normal2| = 2 A_t
+    Vector3d const p0 = x[t[0]], p1 = x[t[1]], p2 = x[t[2]]; // copies: no alias with force
+    Vector3d const normal2 = (p1 - p0).cross(p2 - p0);       // outward, |normal2| = 2 A_t
     double const area = 0.5 * normal2.norm();
     Vector3d const centroid = (p0 + p1 + p2) / 3.;
     Vector3d const m0 = centroid - p0, m1 = centroid - p1, m2 = centroid - p2;

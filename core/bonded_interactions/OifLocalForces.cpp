@@ -25,9 +25,10 @@ OifLocalForces::OifLocalForces(double ks_, double kslin_, double kb_, double kal
 }
 
 double OifLocalForces::neo_hookean_kappa(double lambda) {
-  // lambda^-2.5 = 1/(lambda^2 sqrt(lambda)), lambda^-3 = 1/lambda^3: no pow() in the edge loop
-  double const root = std::sqrt(lambda), l2 = lambda * lambda;
-  return (root + 1. / (l2 * root)) / (lambda + 1. / (l2 * lambda));
+  // (lambda^0.5 + lambda^-2.5) / (lambda + lambda^-3) = lambda^0.5 (lambda^3 + 1) / (lambda^4 + 1):
+  // one square root and one division in the edge loop
+  double const l2 = lambda * lambda;
+  return std::sqrt(lambda) * (l2 * lambda + 1.) / (l2 * l2 + 1.);
 }
 
 double OifLocalForces::neo_hookean_energy(double lambda) {
@@ -49,47 +50,60 @@ void OifLocalForces::add_forces(CellView const &cell) const {
   auto const &edges = cell.mesh.edges();
   auto const &ref = cell.reference;
   Vector3d const *x = cell.pos;
+  Vector3d *force = cell.force;
   for (std::size_t k = 0; k < edges.size(); ++k) {
     auto const &e = edges[k];
-    Vector3d const &a = x[e.a], &b = x[e.b], &c = x[e.c], &d = x[e.d];
+    // copies, not references: the force stores below could alias them
+    Vector3d const a = x[e.a], b = x[e.b], c = x[e.c], d = x[e.d];
     Vector3d const bc = b - c;
     double const length = bc.norm();
+    double const inv_length = 1. / length;
+    Vector3d fa = Vector3d::Zero(), fb = Vector3d::Zero(), fc = Vector3d::Zero(),
+             fd = Vector3d::Zero();
     if (ks > 0. || kslin > 0.) {
       double const l0 = ref.edge_length[k];
       double const stiffness = ks > 0. ? ks * neo_hookean_kappa(length / l0) : kslin;
-      Vector3d const f = -stiffness * (length - l0) / length * bc;
-      cell.force[e.b] += f;
-      cell.force[e.c] -= f;
+      Vector3d const f = (-stiffness * (length - l0) * inv_length) * bc;
+      fb += f;
+      fc -= f;
     }
     if (kb > 0.) {
-      double const fac = kb * (dihedral_angle(a, b, c, d) - ref.edge_angle[k]);
-      Vector3d const nc = (b - a).cross(c - a);
-      Vector3d const nd = (c - d).cross(b - d);
-      double const nc2 = nc.squaredNorm(), nd2 = nd.squaredNorm();
-      cell.force[e.a] -= fac * length / nc2 * nc;
-      cell.force[e.d] -= fac * length / nd2 * nd;
-      cell.force[e.b] += fac / length * (bc.dot(a - c) / nc2 * nc + bc.dot(d - c) / nd2 * nd);
-      cell.force[e.c] += fac / length * (bc.dot(b - a) / nc2 * nc + bc.dot(b - d) / nd2 * nd);
+      // n1 = (a - b) x (c - b) and n2 = (c - b) x (d - b), the triangle normals
+      // of the angle, also give the gradient of phi
+      Vector3d const cb = c - b;
+      Vector3d const n1 = (a - b).cross(cb), n2 = cb.cross(d - b);
+      double const fac = kb * (dihedral_angle(n1, n2, d - a) - ref.edge_angle[k]);
+      double const g1 = fac / n1.squaredNorm(), g2 = fac / n2.squaredNorm();
+      fa += (g1 * length) * n1;
+      fd += (g2 * length) * n2;
+      double const h1 = g1 * inv_length, h2 = g2 * inv_length;
+      fb -= (h1 * bc.dot(a - c)) * n1 + (h2 * bc.dot(d - c)) * n2;
+      fc -= (h1 * bc.dot(b - a)) * n1 + (h2 * bc.dot(b - d)) * n2;
     }
     if (kvisc > 0.) {
-      Vector3d const f = kvisc * bc.dot(cell.vel[e.c] - cell.vel[e.b]) / (length * length) * bc;
-      cell.force[e.b] += f;
-      cell.force[e.c] -= f;
+      Vector3d const f =
+          (kvisc * bc.dot(cell.vel[e.c] - cell.vel[e.b]) * inv_length * inv_length) * bc;
+      fb += f;
+      fc -= f;
     }
+    force[e.a] += fa;
+    force[e.b] += fb;
+    force[e.c] += fc;
+    force[e.d] += fd;
   }
   if (kal > 0.) {
     // Equivalent to ESPResSo's three visits per triangle with a factor 1/3 each.
     auto const &triangles = cell.mesh.triangles();
     for (std::size_t t = 0; t < triangles.size(); ++t) {
       auto const &tr = triangles[t];
-      Vector3d const &p0 = x[tr[0]], &p1 = x[tr[1]], &p2 = x[tr[2]];
+      Vector3d const p0 = x[tr[0]], p1 = x[tr[1]], p2 = x[tr[2]];
       Vector3d const centroid = (p0 + p1 + p2) / 3.;
       Vector3d const m0 = centroid - p0, m1 = centroid - p1, m2 = centroid - p2;
       double const fac = kal * (triangle_area(p0, p1, p2) - ref.triangle_area[t]) /
                          (m0.squaredNorm() + m1.squaredNorm() + m2.squaredNorm());
-      cell.force[tr[0]] += fac * m0;
-      cell.force[tr[1]] += fac * m1;
-      cell.force[tr[2]] += fac * m2;
+      force[tr[0]] += fac * m0;
+      force[tr[1]] += fac * m1;
+      force[tr[2]] += fac * m2;
     }
   }
 }

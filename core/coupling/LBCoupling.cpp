@@ -1,8 +1,11 @@
 #include "coupling/LBCoupling.hpp"
 
 #include "utils/errors.hpp"
+#include "utils/parallel.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <sstream>
 
 namespace cellflow::coupling {
 
@@ -34,35 +37,80 @@ double LBCoupling::gamma_of(int type) const {
   return it == m_type_gamma.end() ? m_gamma : it->second;
 }
 
-double LBCoupling::max_stability_ratio(Particles const &p, double dt) const {
-  double ratio = 0.;
-  for (int i = 0; i < p.size(); ++i)
-    ratio = std::max(ratio, gamma_of(p.type[i]) * dt / p.mass[i]);
-  return ratio;
+double LBCoupling::stability_ratio(double xi, double dt, double mass, double fluid_mass,
+                                   Scheme scheme) {
+  double const fluid_share = scheme == Scheme::espresso ? 8. / 27. / fluid_mass : 0.;
+  return xi * dt * (1. / mass + fluid_share);
+}
+
+double LBCoupling::min_stable_mass(double xi, double dt, double fluid_mass, Scheme scheme,
+                                   double limit) {
+  double const fluid_share = scheme == Scheme::espresso ? 8. / 27. / fluid_mass : 0.;
+  double const inverse_mass = limit / (xi * dt) - fluid_share;
+  return inverse_mass > 0. ? 1. / inverse_mass : INFINITY;
+}
+
+void LBCoupling::check_stability(Particles const &p, lb::LBParameters const &fluid,
+                                 double dt) const {
+  double const fluid_mass = fluid.density_lu();
+  bool const explicit_fluid = m_scheme == Scheme::espresso;
+  auto const &gamma = gamma_table(p);
+  for (int i = 0; i < p.size(); ++i) {
+    double const xi = gamma[p.type[i]];
+    double const ratio = stability_ratio(xi, dt, p.mass[i], fluid_mass, m_scheme);
+    if (ratio < 2.)
+      continue;
+    std::ostringstream msg;
+    msg << "LB coupling: gamma * time_step * (1/mass"
+        << (explicit_fluid ? " + (8/27)/(rho agrid^3)" : "") << ") = " << ratio << " for particle "
+        << i << " (gamma " << xi << ", time_step " << dt << ", mass " << p.mass[i];
+    if (explicit_fluid)
+      msg << ", rho agrid^3 " << fluid_mass;
+    msg << "); the explicit friction step is unstable from 2 on: use a smaller time step, "
+           "heavier nodes (at least "
+        << min_stable_mass(xi, dt, fluid_mass, m_scheme, 2.) << ")"
+        << (explicit_fluid ? " or scheme='consistent'" : "");
+    throw StabilityError(msg.str());
+  }
+}
+
+std::vector<double> const &LBCoupling::gamma_table(Particles const &p) const {
+  int max_type = 0;
+  for (int t : p.type)
+    max_type = std::max(max_type, t);
+  m_gamma_table.assign(static_cast<std::size_t>(max_type) + 1, m_gamma);
+  for (auto const &[type, gamma] : m_type_gamma)
+    if (type <= max_type)
+      m_gamma_table[type] = gamma;
+  return m_gamma_table;
 }
 
 void LBCoupling::add_forces(Particles &p, lb::LBFluid &fluid, double dt, bool spread) const {
-  int const n = p.size();
   bool const consistent = m_scheme == Scheme::consistent;
-  // All velocities first, then all forces: the result does not depend on the
-  // order of the particles.
-  m_u.resize(n);
-  m_self.resize(n);
-  for (int i = 0; i < n; ++i)
-    if (gamma_of(p.type[i]) > 0.)
-      m_u[i] = fluid.interpolate_velocity(p.pos[i], consistent, &m_self[i]);
+  auto const &gamma = gamma_table(p);
+  m_coupled.clear();
+  m_pos.clear();
+  for (int i = 0; i < p.size(); ++i)
+    if (gamma[p.type[i]] > 0.) {
+      m_coupled.push_back(i);
+      m_pos.push_back(p.pos[i]);
+    }
+  fluid.interpolate_velocities(m_pos, consistent, m_u, consistent ? &m_self : nullptr);
   double const weight = dt / fluid.params().tau; // share of one LB step
-  for (int i = 0; i < n; ++i) {
-    double const xi = gamma_of(p.type[i]);
-    if (xi == 0.)
-      continue;
-    Vector3d f = xi * (m_u[i] - p.vel[i]);
+  int const n = static_cast<int>(m_coupled.size());
+  m_reaction.resize(m_coupled.size());
+#pragma omp parallel for schedule(static) if (n > parallel_items)
+  for (int k = 0; k < n; ++k) {
+    int const i = m_coupled[k];
+    double const xi = gamma[p.type[i]];
+    Vector3d f = xi * (m_u[k] - p.vel[i]);
     if (consistent)
-      f /= 1. + 0.5 * xi * dt * m_self[i];
+      f /= 1. + 0.5 * xi * dt * m_self[k];
     p.force[i] += f;
-    if (spread)
-      fluid.spread_force(p.pos[i], -weight * f);
+    m_reaction[k] = -weight * f;
   }
+  if (spread)
+    fluid.spread_forces(m_pos, m_reaction);
 }
 
 } // namespace cellflow::coupling

@@ -25,6 +25,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace cellflow::coupling {
 
@@ -49,17 +50,41 @@ public:
 
   /// Adds the coupling forces to p.force; with @p spread the reactions go to
   /// the fluid (false for the force calculation at the start of a run, whose
-  /// fluid step has already been done).
+  /// fluid step has already been done). All velocities are interpolated
+  /// first, then all forces computed and spread in one batch: the result does
+  /// not depend on the order of the particles or the number of threads.
   void add_forces(Particles &p, lb::LBFluid &fluid, double dt, bool spread) const;
 
-  /// Largest xi dt / m over the coupled particles (explicit stability needs < 2).
-  double max_stability_ratio(Particles const &p, double dt) const;
+  /// Stability of the explicit friction step for one particle: it relaxes
+  /// v - u at the rate xi (1/m + c) per unit time, c = sum w^2/(rho a^3) the
+  /// fluid's share (8/27 of 1/(rho a^3) on average over positions; the
+  /// consistent scheme treats it implicitly, c = 0); forward Euler on it is
+  /// unstable from xi dt (1/m + c) = 2 on. A necessary condition only: nodes
+  /// that share lattice nodes act together, and a dense mesh can go unstable
+  /// below it (then the fluid check stops the run with a SimulationError).
+  /// With the paper's sphere it rejects xi = 6 (ESPResSo crashes there) and
+  /// accepts its Table 2 value 4.14 for 0.25 pg nodes.
+  /// @param fluid_mass rho agrid^3, the fluid mass of one lattice cell.
+  static double stability_ratio(double xi, double dt, double mass, double fluid_mass,
+                                Scheme scheme);
+  /// The smallest node mass with stability_ratio() <= @p limit (< 2 for a
+  /// margin); +inf if no mass is enough (the fluid's share alone exceeds it).
+  static double min_stable_mass(double xi, double dt, double fluid_mass, Scheme scheme,
+                                double limit);
+  /// @throws StabilityError naming the first particle whose ratio is >= 2.
+  void check_stability(Particles const &p, lb::LBParameters const &fluid, double dt) const;
 
 private:
+  /// Friction per particle type 0 .. max type of @p p (m_gamma where not set).
+  std::vector<double> const &gamma_table(Particles const &p) const;
+
   double m_gamma;
   Scheme m_scheme;
   std::map<int, double> m_type_gamma;
-  mutable std::vector<Vector3d> m_u;
+  // buffers reused every step
+  mutable std::vector<double> m_gamma_table;
+  mutable std::vector<int> m_coupled;
+  mutable std::vector<Vector3d> m_pos, m_u, m_reaction;
   mutable std::vector<double> m_self;
 };
 

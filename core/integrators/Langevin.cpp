@@ -1,8 +1,10 @@
 #include "integrators/Langevin.hpp"
 
 #include "utils/errors.hpp"
+#include "utils/parallel.hpp"
 
 #include <cmath>
+#include <sstream>
 
 namespace cellflow {
 
@@ -33,9 +35,24 @@ double Langevin::gaussian(long long step, int particle, int component) const {
   return std::sqrt(-2. * std::log(u1)) * std::cos(2. * 3.14159265358979323846 * u2);
 }
 
+void Langevin::check_stability(Particles const &p, double dt) const {
+  for (int i = 0; i < p.size(); ++i) {
+    double const ratio = gamma * dt / p.mass[i];
+    if (ratio < 2.)
+      continue;
+    std::ostringstream msg;
+    msg << "Langevin: gamma * time_step / mass = " << ratio << " for particle " << i << " (gamma "
+        << gamma << ", time_step " << dt << ", mass " << p.mass[i]
+        << "); the explicit friction step needs < 2";
+    throw StabilityError(msg.str());
+  }
+}
+
 void Langevin::add_forces(Particles &p, long long step, double dt) const {
   double const noise = std::sqrt(2. * gamma * kT / dt);
-  for (int i = 0; i < p.size(); ++i)
+  int const n = p.size();
+#pragma omp parallel for schedule(static) if (n > parallel_items)
+  for (int i = 0; i < n; ++i)
     for (int d = 0; d < 3; ++d) {
       if (p.fixed(i, d))
         continue;

@@ -17,6 +17,9 @@ struct Langevin {
   Langevin(double kT, double gamma, std::uint64_t seed);
 
   void add_forces(Particles &p, long long step, double dt) const;
+  /// The friction step v -> v (1 - gamma dt/m) is unstable from gamma dt/m = 2 on.
+  /// @throws StabilityError naming the first particle beyond it.
+  void check_stability(Particles const &p, double dt) const;
   /// Standard normal number for (step, particle, component).
   double gaussian(long long step, int particle, int component) const;
 

@@ -3,12 +3,15 @@
 #pragma once
 
 #include "particles/Particles.hpp"
+#include "utils/parallel.hpp"
 
 namespace cellflow::integrators {
 
 /// v(t + dt/2) = v(t) + F(t) dt / (2m);  x(t + dt) = x(t) + v(t + dt/2) dt.
 inline void propagate_vel_pos(Particles &p, double dt) {
-  for (int i = 0; i < p.size(); ++i)
+  int const n = p.size();
+#pragma omp parallel for schedule(static) if (n > parallel_items)
+  for (int i = 0; i < n; ++i)
     for (int d = 0; d < 3; ++d) {
       if (p.fixed(i, d))
         continue;
@@ -19,7 +22,9 @@ inline void propagate_vel_pos(Particles &p, double dt) {
 
 /// v(t + dt) = v(t + dt/2) + F(t + dt) dt / (2m).
 inline void propagate_vel(Particles &p, double dt) {
-  for (int i = 0; i < p.size(); ++i)
+  int const n = p.size();
+#pragma omp parallel for schedule(static) if (n > parallel_items)
+  for (int i = 0; i < n; ++i)
     for (int d = 0; d < 3; ++d)
       if (!p.fixed(i, d))
         p.vel[i][d] += 0.5 * dt * p.force[i][d] / p.mass[i];

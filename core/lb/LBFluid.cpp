@@ -2,6 +2,7 @@
 
 #include "shapes/Shape.hpp"
 #include "utils/errors.hpp"
+#include "utils/parallel.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -61,6 +62,7 @@ LBFluid::LBFluid(LBParameters const &params, Vector3d const &box_l) : m_params(p
   m_force.assign(static_cast<std::size_t>(3 * stride), 0.);
   m_mask.assign(static_cast<std::size_t>(stride), 0.); // ghosts count as solid in the kernel
   m_boundary.assign(static_cast<std::size_t>(stride), -1);
+  m_node_slot.assign(static_cast<std::size_t>(stride), -1);
   m_gamma_shear = params.gamma_shear();
   m_gamma_bulk = params.gamma_bulk();
   m_rho0_lu = params.density_lu();
@@ -392,6 +394,7 @@ void LBFluid::clear_boundaries() {
 }
 
 void LBFluid::rebuild_boundaries() {
+  m_stencils.valid = false; // their weights depend on which nodes are fluid
   Vector3i const &n = m_block.n;
   std::fill(m_mask.begin(), m_mask.end(), 0.);
   std::fill(m_boundary.begin(), m_boundary.end(), -1);
@@ -479,13 +482,19 @@ Vector3d LBFluid::node_velocity(Vector3i const &node) const {
 }
 
 std::pair<double, Vector3d> LBFluid::moments(std::ptrdiff_t idx) const {
-  Populations const n = gather(idx);
+  // the populations this node pulls in the next step; the sums skip the zero
+  // components of c_i but keep the order of i (the same rounding as sum n_i c_i)
+  double const *p = pop(m_current);
+  std::ptrdiff_t const stride = m_block.size;
+  double n[Q];
+  for (int i = 0; i < Q; ++i)
+    n[i] = p[i * stride + idx - m_shift[i]];
   double rho = m_rho0_lu;
-  Vector3d j = Vector3d::Zero();
-  for (int i = 0; i < Q; ++i) {
+  for (int i = 0; i < Q; ++i)
     rho += n[i];
-    j += n[i] * Vector3d(c[i][0], c[i][1], c[i][2]);
-  }
+  Vector3d const j(n[1] - n[2] + n[7] - n[8] + n[9] - n[10] + n[11] - n[12] + n[13] - n[14],
+                   n[3] - n[4] + n[7] - n[8] - n[9] + n[10] + n[15] - n[16] + n[17] - n[18],
+                   n[5] - n[6] + n[11] - n[12] - n[13] + n[14] + n[15] - n[16] - n[17] + n[18]);
   return {rho, j};
 }
 
@@ -557,67 +566,164 @@ void LBFluid::add_node_force_density(Vector3i const &node, Vector3d const &f) {
   m_force_active = true;
 }
 
-LBFluid::Stencil LBFluid::stencil(Vector3d const &pos) const {
-  if (!pos.allFinite())
-    throw SimulationError("LB coupling: a particle position is not finite");
+bool LBFluid::stencil(Vector3d const &pos, std::ptrdiff_t *index, double *weight) const {
   // node i has its centre at (i + 1/2) agrid
   Vector3d const s = pos / m_params.agrid - Vector3d::Constant(0.5);
-  Vector3i base;
+  std::array<std::array<int, 2>, 3> node; // the two node coordinates along each axis
   Vector3d frac;
   for (int d = 0; d < 3; ++d) {
     double const f = std::floor(s[d]);
-    double const n = m_block.n[d];
-    base[d] = static_cast<int>(f - n * std::floor(f / n)) % m_block.n[d]; // periodic image
+    int const n = m_block.n[d];
+    int const base =
+        f >= 0. && f < n ? static_cast<int>(f) : static_cast<int>(f - n * std::floor(f / n)) % n;
+    node[d] = {base + LatticeBlock::ghost, (base + 1 == n ? 0 : base + 1) + LatticeBlock::ghost};
     frac[d] = s[d] - f;
   }
-  Stencil st;
   double total = 0.;
   for (int k = 0; k < 8; ++k) {
     int const dx = k & 1, dy = (k >> 1) & 1, dz = (k >> 2) & 1;
-    std::ptrdiff_t const idx = local_index(base + Vector3i(dx, dy, dz));
+    std::ptrdiff_t const idx = m_block.index(node[0][dx], node[1][dy], node[2][dz]);
     double const w = (dx ? frac[0] : 1. - frac[0]) * (dy ? frac[1] : 1. - frac[1]) *
                      (dz ? frac[2] : 1. - frac[2]);
-    st.index[k] = idx;
-    st.weight[k] = is_fluid(idx) ? w : 0.;
-    total += st.weight[k];
+    index[k] = idx;
+    weight[k] = is_fluid(idx) ? w : 0.;
+    total += weight[k];
   }
-  if (!(total > 1e-12)) {
+  if (!(total > 1e-12))
+    return false;
+  for (int k = 0; k < 8; ++k)
+    weight[k] /= total;
+  return true;
+}
+
+void LBFluid::build_stencils(std::vector<Vector3d> const &pos) {
+  Stencils &st = m_stencils;
+  st.valid = false;
+  int const n = static_cast<int>(pos.size());
+  std::size_t const entries = 8 * static_cast<std::size_t>(n);
+  st.index.resize(entries);
+  st.weight.resize(entries);
+  st.slot.resize(entries);
+  int const failed = first_index(n, [&](int p) {
+    return !pos[p].allFinite() || !stencil(pos[p], &st.index[8 * p], &st.weight[8 * p]);
+  });
+  if (failed < n) {
     std::ostringstream msg;
-    msg << "LB coupling: the particle at " << pos.transpose()
-        << " has no fluid node around it (it is inside a boundary)";
+    if (!pos[failed].allFinite())
+      msg << "LB coupling: the position of coupled particle " << failed << " is not finite";
+    else
+      msg << "LB coupling: the particle at " << pos[failed].transpose()
+          << " has no fluid node around it (it is inside a boundary)";
     throw SimulationError(msg.str());
   }
-  for (auto &w : st.weight)
-    w /= total;
-  return st;
-}
-
-Vector3d LBFluid::interpolate_velocity(Vector3d const &pos, bool half_force,
-                                       double *self_coefficient) const {
-  Stencil const st = stencil(pos);
-  Vector3d u = Vector3d::Zero();
-  double self = 0.;
-  for (int k = 0; k < 8; ++k) {
-    if (st.weight[k] == 0.)
-      continue;
-    auto [rho, j] = moments(st.index[k]);
-    if (half_force)
-      j += 0.5 * m_ext_force_lu;
-    u += st.weight[k] * j / rho;
-    self += st.weight[k] * st.weight[k] / rho;
+  // Number the touched fluid nodes in lattice order, so that their moments
+  // and forces are visited with the memory access pattern of the kernel:
+  // mark them (-2), sweep the marked range, then look the slots up.
+  constexpr int touched = -2;
+  std::ptrdiff_t lo = m_block.size, hi = -1;
+  for (std::size_t e = 0; e < entries; ++e)
+    if (st.weight[e] != 0.) {
+      m_node_slot[st.index[e]] = touched;
+      lo = std::min(lo, st.index[e]);
+      hi = std::max(hi, st.index[e]);
+    }
+  st.node.clear();
+  for (std::ptrdiff_t idx = lo; idx <= hi; ++idx)
+    if (m_node_slot[idx] == touched) {
+      m_node_slot[idx] = static_cast<int>(st.node.size());
+      st.node.push_back(idx);
+    }
+  std::size_t const slots = st.node.size();
+  st.first.assign(slots + 1, 0);
+  for (std::size_t e = 0; e < entries; ++e) {
+    st.slot[e] = st.weight[e] != 0. ? m_node_slot[st.index[e]] : -1;
+    if (st.slot[e] >= 0)
+      ++st.first[st.slot[e] + 1];
   }
-  if (self_coefficient) // rho_lu = rho a^3, the fluid mass of a node's cell
-    *self_coefficient = self;
-  return u / m_params.velocity_to_lu();
+  for (auto idx : st.node)
+    m_node_slot[idx] = -1;
+  // each node's stencil entries in particle order (counting sort)
+  for (std::size_t s = 0; s < slots; ++s)
+    st.first[s + 1] += st.first[s];
+  st.entries.resize(static_cast<std::size_t>(st.first[slots]));
+  std::vector<int> &cursor = m_node_slot_cursor;
+  cursor.assign(st.first.begin(), st.first.end() - 1);
+  for (std::size_t e = 0; e < entries; ++e)
+    if (st.slot[e] >= 0)
+      st.entries[cursor[st.slot[e]]++] = static_cast<int>(e);
+  st.pos = pos;
+  st.valid = true;
 }
 
-void LBFluid::spread_force(Vector3d const &pos, Vector3d const &force) {
-  Stencil const st = stencil(pos);
+void LBFluid::interpolate_velocities(std::vector<Vector3d> const &pos, bool half_force,
+                                     std::vector<Vector3d> &u,
+                                     std::vector<double> *self_coefficient) {
+  build_stencils(pos);
+  Stencils const &st = m_stencils;
+  int const slots = static_cast<int>(st.node.size());
+  m_slot_rho.resize(slots);
+  m_slot_j.resize(slots);
+  Vector3d const half_ext = half_force ? Vector3d(0.5 * m_ext_force_lu) : Vector3d::Zero();
+#pragma omp parallel for schedule(static) if (slots > parallel_items)
+  for (int s = 0; s < slots; ++s) {
+    auto [rho, j] = moments(st.node[s]);
+    if (half_force)
+      j += half_ext;
+    m_slot_rho[s] = rho;
+    m_slot_j[s] = j;
+  }
+  int const n = static_cast<int>(pos.size());
+  u.resize(pos.size());
+  if (self_coefficient)
+    self_coefficient->resize(pos.size());
+  double const to_lu = m_params.velocity_to_lu();
+#pragma omp parallel for schedule(static) if (n > parallel_items)
+  for (int p = 0; p < n; ++p) {
+    Vector3d v = Vector3d::Zero();
+    double self = 0.;
+    for (int k = 8 * p; k < 8 * p + 8; ++k) {
+      int const slot = st.slot[k];
+      if (slot < 0)
+        continue;
+      double const w = st.weight[k], rho = m_slot_rho[slot];
+      v += w * m_slot_j[slot] / rho;
+      self += w * w / rho;
+    }
+    u[p] = v / to_lu;
+    if (self_coefficient) // rho_lu = rho a^3, the fluid mass of a node's cell
+      (*self_coefficient)[p] = self;
+  }
+}
+
+void LBFluid::spread_forces(std::vector<Vector3d> const &pos, std::vector<Vector3d> const &forces) {
+  require(forces.size() == pos.size(), "LBFluid.spread_forces", "forces", "one per position",
+          forces.size());
+  if (!(m_stencils.valid && m_stencils.pos == pos))
+    build_stencils(pos);
+  Stencils const &st = m_stencils;
   double const a = m_params.agrid;
-  Vector3d const f_lu = force / (a * a * a) * m_params.force_density_to_lu();
-  for (int k = 0; k < 8; ++k)
-    for (int d = 0; d < 3; ++d)
-      m_force[d * m_block.size + st.index[k]] += st.weight[k] * f_lu[d];
+  double const to_lu = m_params.force_density_to_lu();
+  int const n = static_cast<int>(pos.size());
+  m_particle_f_lu.resize(pos.size());
+#pragma omp parallel for schedule(static) if (n > parallel_items)
+  for (int p = 0; p < n; ++p)
+    m_particle_f_lu[p] = forces[p] / (a * a * a) * to_lu;
+  int const slots = static_cast<int>(st.node.size());
+  std::ptrdiff_t const stride = m_block.size;
+  // One node per iteration, its contributions in particle order: no race, and
+  // the same sums whatever the number of threads.
+#pragma omp parallel for schedule(static) if (slots > parallel_items)
+  for (int s = 0; s < slots; ++s) {
+    std::ptrdiff_t const idx = st.node[s];
+    Vector3d sum(m_force[idx], m_force[stride + idx], m_force[2 * stride + idx]);
+    for (int e = st.first[s]; e < st.first[s + 1]; ++e) {
+      int const entry = st.entries[e];
+      sum += st.weight[entry] * m_particle_f_lu[entry / 8];
+    }
+    m_force[idx] = sum[0];
+    m_force[stride + idx] = sum[1];
+    m_force[2 * stride + idx] = sum[2];
+  }
   m_force_active = true;
 }
 

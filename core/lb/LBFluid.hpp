@@ -85,22 +85,32 @@ public:
   /// (used by particle coupling).
   void add_node_force_density(Vector3i const &node, Vector3d const &f);
 
-  // --- particle coupling ---------------------------------------------------------
-  /// Fluid velocity at @p pos, trilinearly interpolated from the 8 nodes around
-  /// it: sum_i w_i j_i/rho_i with j = sum n c the momentum density of the current
-  /// (pre-collision) populations, plus, when @p half_force, half the uniform
-  /// external force density (sum_i w_i f_ext/(2 rho_i)). Boundary nodes are left
-  /// out and the weights renormalised over the fluid nodes, so that velocity
-  /// and force use the same stencil everywhere (also next to walls).
-  /// @param[out] self_coefficient if not null: sum_i w_i^2/(rho_i a^3), the
-  ///            velocity change per unit force and time that the particle's own
-  ///            force causes at its position.
-  /// @throws SimulationError if all 8 nodes are boundary nodes.
-  Vector3d interpolate_velocity(Vector3d const &pos, bool half_force,
-                                double *self_coefficient = nullptr) const;
-  /// Spreads @p force (a force, not a density) onto the 8 nodes around @p pos
-  /// with the weights of interpolate_velocity(); it acts during the next step.
-  void spread_force(Vector3d const &pos, Vector3d const &force);
+  // --- particle coupling (batched) ---------------------------------------------
+  // The interface between the fluid and the particles, over whole arrays (as
+  // ESPResSo's LB::Solver): a domain-decomposed or GPU fluid implements the
+  // same two calls. Each position's stencil is computed once, kept, and reused
+  // by a spread_forces() at the same positions; the moments of a lattice node
+  // are computed once however many particles share it.
+
+  /// Fluid velocities at @p pos, each trilinearly interpolated from the 8 nodes
+  /// around it: sum_i w_i j_i/rho_i with j = sum n c the momentum density of the
+  /// current (pre-collision) populations, plus, when @p half_force, half the
+  /// uniform external force density (sum_i w_i f_ext/(2 rho_i)). Boundary nodes
+  /// are left out and the weights renormalised over the fluid nodes, so that
+  /// velocity and force use the same stencil everywhere (also next to walls).
+  /// @param[out] u one velocity per position (physical units).
+  /// @param[out] self_coefficient if not null, one per position:
+  ///            sum_i w_i^2/(rho_i a^3), the velocity change per unit force and
+  ///            time that the particle's own force causes at its position.
+  /// @throws SimulationError if a position is not finite or all 8 nodes around
+  ///         it are boundary nodes.
+  void interpolate_velocities(std::vector<Vector3d> const &pos, bool half_force,
+                              std::vector<Vector3d> &u, std::vector<double> *self_coefficient);
+  /// Spreads forces[k] (forces, not densities) onto the 8 nodes around pos[k]
+  /// with the weights of interpolate_velocities(); they act during the next
+  /// step. Each node sums its contributions in the order of the particles, so
+  /// the result does not depend on the number of threads.
+  void spread_forces(std::vector<Vector3d> const &pos, std::vector<Vector3d> const &forces);
 
   // --- boundaries -------------------------------------------------------------
   /// @throws std::invalid_argument if the wall moves faster than 0.2 lattice units.
@@ -145,13 +155,25 @@ private:
   double *pop(int buffer) { return m_pop[buffer].data(); }
   double const *pop(int buffer) const { return m_pop[buffer].data(); }
 
-  /// The 8 nodes around a position and their trilinear weights, renormalised
-  /// over the fluid nodes.
-  struct Stencil {
-    std::array<std::ptrdiff_t, 8> index;
-    std::array<double, 8> weight;
+  /// The coupling stencils of one set of positions: particle p touches lattice
+  /// node index[8p + k] with weight[8p + k] (renormalised over the fluid nodes,
+  /// 0 for a boundary node). The fluid nodes touched are numbered by slot:
+  /// slot[8p + k] (-1 for weight 0), node[s] its lattice index, and the
+  /// stencil entries of slot s are entries[first[s] .. first[s + 1]), in
+  /// particle order.
+  struct Stencils {
+    std::vector<Vector3d> pos; ///< the positions they were built for
+    bool valid = false;
+    std::vector<std::ptrdiff_t> index;
+    std::vector<double> weight;
+    std::vector<int> slot;
+    std::vector<std::ptrdiff_t> node;
+    std::vector<int> first, entries;
   };
-  Stencil stencil(Vector3d const &pos) const;
+  /// The 8 nodes around @p pos and their weights; false if there is no fluid node among them.
+  bool stencil(Vector3d const &pos, std::ptrdiff_t *index, double *weight) const;
+  /// Builds m_stencils for @p pos. @throws SimulationError as interpolate_velocities().
+  void build_stencils(std::vector<Vector3d> const &pos);
 
   struct Link {
     std::ptrdiff_t source; ///< padded slot pulled by the fluid node (solid or ghost image)
@@ -173,6 +195,12 @@ private:
   std::vector<LBBoundary> m_boundaries;
   std::vector<Link> m_links;
   std::vector<Vector3d> m_link_momentum; ///< per boundary, reused every step
+  Stencils m_stencils;
+  std::vector<int> m_node_slot;          ///< per padded node, its slot while stencils are built
+  std::vector<int> m_node_slot_cursor;   ///< fill position per slot while stencils are built
+  std::vector<double> m_slot_rho;        ///< per slot: density (lattice units)
+  std::vector<Vector3d> m_slot_j;        ///< per slot: momentum density (lattice units)
+  std::vector<Vector3d> m_particle_f_lu; ///< per particle: force density to spread
   Vector3d m_ext_force_lu = Vector3d::Zero();
   double m_gamma_shear = 0., m_gamma_bulk = 0., m_rho0_lu = 0.;
   long long m_steps = 0;

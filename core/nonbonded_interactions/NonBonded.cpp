@@ -2,6 +2,7 @@
 
 #include "shapes/Shape.hpp"
 #include "utils/errors.hpp"
+#include "utils/parallel.hpp"
 
 #include <algorithm>
 #include <array>
@@ -21,19 +22,6 @@ Vector3d fold(Vector3d const &x, Vector3d const &box) {
   return f;
 }
 
-/// Outward unit normal of a shape at @p x: the central-difference gradient of
-/// its signed distance (exact for planes, spheres and cylinders up to round-off).
-Vector3d surface_normal(shapes::Shape const &shape, Vector3d const &x, double h) {
-  Vector3d g;
-  for (int d = 0; d < 3; ++d) {
-    Vector3d dx = Vector3d::Zero();
-    dx[d] = h;
-    g[d] = shape.distance(x + dx) - shape.distance(x - dx);
-  }
-  double const norm = g.norm();
-  return norm > 0. ? Vector3d(g / norm) : Vector3d::Zero();
-}
-
 [[noreturn]] void overlap(char const *what, int i, int cell, int other, double d) {
   std::ostringstream msg;
   msg << "particle " << i << " (cell " << cell << ") " << what << " " << other
@@ -47,10 +35,37 @@ Vector3d surface_normal(shapes::Shape const &shape, Vector3d const &x, double h)
 void NonBondedInteractions::set_soft_sphere(int t1, int t2, SoftSphere const &ia) {
   require(t1 >= 0 && t2 >= 0, "non_bonded_inter", "types", "two types >= 0", std::min(t1, t2));
   m_pairs.insert_or_assign(key(t1, t2), ia);
+  m_pairs_valid = false;
 }
 
 void NonBondedInteractions::remove(int t1, int t2) {
   m_pairs.erase(key(t1, t2));
+  m_pairs_valid = false;
+}
+
+void NonBondedInteractions::set_skin(double skin) {
+  require(std::isfinite(skin), "cell_system", "skin", ">= 0 (or negative for the default)", skin);
+  m_skin = skin;
+  m_pairs_valid = false;
+}
+
+double NonBondedInteractions::skin() const {
+  return m_skin >= 0. ? m_skin : 0.25 * max_pair_range();
+}
+
+void NonBondedInteractions::update_type_table(Particles const &p) const {
+  int types = 0;
+  for (int t : p.type)
+    types = std::max(types, t + 1);
+  for (auto const &c : m_constraints)
+    types = std::max(types, c.particle_type + 1);
+  m_table_types = types;
+  m_table.assign(static_cast<std::size_t>(types) * types, nullptr);
+  for (auto const &[k, ia] : m_pairs)
+    if (k.second < types) {
+      m_table[k.first * types + k.second] = &ia;
+      m_table[k.second * types + k.first] = &ia;
+    }
 }
 
 std::optional<SoftSphere> NonBondedInteractions::soft_sphere(int t1, int t2) const {
@@ -147,51 +162,119 @@ void NonBondedInteractions::for_each_pair(Particles const &p, Vector3d const &bo
 template <typename F>
 void NonBondedInteractions::for_each_wall_contact(Particles const &p, Vector3d const &box,
                                                   F f) const {
-  double const h = 1e-7 * box.maxCoeff();
   for (int k = 0; k < static_cast<int>(m_constraints.size()); ++k) {
     auto const &shape = *m_constraints[k].shape;
     for (int i = 0; i < p.size(); ++i) {
-      auto const *ia = find(p.type[i], m_constraints[k].particle_type);
+      auto const *ia = table(p.type[i], m_constraints[k].particle_type);
       if (!ia)
         continue;
-      Vector3d const x = fold(p.pos[i], box);
-      double const d = shape.distance(x) - ia->offset;
+      Vector3d normal;
+      double const d = shape.distance_and_normal(fold(p.pos[i], box), normal) - ia->offset;
       if (d <= 0.)
         overlap("is inside constraint", i, p.cell[i], k, d);
       if (d < ia->cutoff)
-        f(k, i, *ia, d, surface_normal(shape, x, h));
+        f(k, i, *ia, d, normal);
     }
   }
 }
 
+bool NonBondedInteractions::pair_list_is_current(Particles const &p) const {
+  int const n = p.size();
+  if (!m_pairs_valid || static_cast<int>(m_built_at.size()) != n)
+    return false;
+  double const limit2 = 0.25 * m_built_skin * m_built_skin;
+  return first_index(n, [&](int i) { return (p.pos[i] - m_built_at[i]).squaredNorm() > limit2; }) ==
+         n;
+}
+
+void NonBondedInteractions::build_pair_list(Particles const &p, Vector3d const &box) {
+  int const n = p.size();
+  m_built_skin = skin();
+  m_first.assign(static_cast<std::size_t>(n) + 1, 0);
+  std::vector<std::pair<int, int>> pairs;
+  for_each_pair(p, box, max_pair_range() + m_built_skin, [&](int i, int j, Vector3d const &) {
+    auto const *ia = table(p.type[i], p.type[j]);
+    if (ia) {
+      pairs.emplace_back(i, j);
+      ++m_first[i + 1];
+      ++m_first[j + 1];
+    }
+  });
+  for (int i = 0; i < n; ++i)
+    m_first[i + 1] += m_first[i];
+  m_partners.resize(static_cast<std::size_t>(m_first[n]));
+  std::vector<int> fill(m_first.begin(), m_first.end() - 1);
+  for (auto const &[i, j] : pairs) {
+    m_partners[fill[i]++] = j;
+    m_partners[fill[j]++] = i;
+  }
+  // Partners in index order: the force sums then do not depend on where the
+  // particles were when the list was built (a restarted run adds the same
+  // numbers in the same order as an uninterrupted one).
+#pragma omp parallel for schedule(static) if (n > parallel_items)
+  for (int i = 0; i < n; ++i)
+    std::sort(m_partners.begin() + m_first[i], m_partners.begin() + m_first[i + 1]);
+  m_built_at = p.pos;
+  m_pairs_valid = true;
+  ++m_builds;
+}
+
 void NonBondedInteractions::add_forces(Particles &p, Vector3d const &box) {
+  update_type_table(p);
+  int const n = p.size();
   std::fill(m_constraint_forces.begin(), m_constraint_forces.end(), Vector3d::Zero());
   for_each_wall_contact(p, box,
-                        [&](int k, int i, SoftSphere const &ia, double d, Vector3d const &n) {
-                          Vector3d const f = ia.force(d) * n;
+                        [&](int k, int i, SoftSphere const &ia, double d, Vector3d const &normal) {
+                          Vector3d const f = ia.force(d) * normal;
                           p.force[i] += f;
                           m_constraint_forces[k] -= f;
                         });
-  double const range = max_pair_range();
-  if (range <= 0.)
+  if (max_pair_range() <= 0.)
     return;
-  for_each_pair(p, box, range, [&](int i, int j, Vector3d const &dist) {
-    auto const *ia = find(p.type[i], p.type[j]);
-    if (!ia)
-      return;
-    double const r = dist.norm();
-    if (r >= ia->range())
-      return;
-    double const d = r - ia->offset;
-    if (d <= 0.)
-      overlap("overlaps particle", i, p.cell[i], j, d);
-    Vector3d const f = ia->force(d) / r * dist;
+  if (!pair_list_is_current(p))
+    build_pair_list(p, box);
+  // Each particle sums the forces of its own partners (no two threads write
+  // to one particle); the pair force is antisymmetric to the last bit, since
+  // x_i - x_j = -(x_j - x_i) exactly in floating point.
+  int const overlapping = first_index(n, [&](int i) {
+    Vector3d f = Vector3d::Zero();
+    bool overlap = false;
+    for (int e = m_first[i]; e < m_first[i + 1]; ++e) {
+      int const j = m_partners[e];
+      auto const *ia = table(p.type[i], p.type[j]);
+      if (!ia)
+        continue;
+      Vector3d dist = p.pos[i] - p.pos[j];
+      for (int d = 0; d < 3; ++d)
+        dist[d] -= box[d] * std::round(dist[d] / box[d]);
+      double const range = ia->range();
+      if (dist.squaredNorm() >= range * range)
+        continue;
+      double const r = dist.norm();
+      double const d = r - ia->offset;
+      if (d <= 0.) {
+        overlap = true;
+        continue;
+      }
+      f += ia->force(d) / r * dist;
+    }
     p.force[i] += f;
-    p.force[j] -= f;
+    return overlap;
   });
+  if (overlapping < n)
+    for (int e = m_first[overlapping]; e < m_first[overlapping + 1]; ++e) {
+      int const j = m_partners[e];
+      Vector3d dist = p.pos[overlapping] - p.pos[j];
+      for (int d = 0; d < 3; ++d)
+        dist[d] -= box[d] * std::round(dist[d] / box[d]);
+      double const d = dist.norm() - table(p.type[overlapping], p.type[j])->offset;
+      if (d <= 0.)
+        overlap("overlaps particle", overlapping, p.cell[overlapping], j, d);
+    }
 }
 
 double NonBondedInteractions::energy(Particles const &p, Vector3d const &box) const {
+  update_type_table(p);
   double energy = 0.;
   for_each_wall_contact(p, box, [&](int, int, SoftSphere const &ia, double d, Vector3d const &) {
     energy += ia.energy(d);
@@ -199,7 +282,7 @@ double NonBondedInteractions::energy(Particles const &p, Vector3d const &box) co
   double const range = max_pair_range();
   if (range > 0.)
     for_each_pair(p, box, range, [&](int i, int j, Vector3d const &dist) {
-      auto const *ia = find(p.type[i], p.type[j]);
+      auto const *ia = table(p.type[i], p.type[j]);
       double const r = dist.norm();
       if (ia && r < ia->range())
         energy += ia->energy(r - ia->offset);

@@ -19,6 +19,19 @@ void check_finite(char const *object, char const *param, Vector3d const &v) {
 }
 } // namespace
 
+double Shape::distance_and_normal(Vector3d const &pos, Vector3d &normal) const {
+  double const h = 1e-7 * std::max(1., pos.cwiseAbs().maxCoeff());
+  Vector3d g;
+  for (int d = 0; d < 3; ++d) {
+    Vector3d dx = Vector3d::Zero();
+    dx[d] = h;
+    g[d] = distance(pos + dx) - distance(pos - dx);
+  }
+  double const norm = g.norm();
+  normal = norm > 0. ? Vector3d(g / norm) : Vector3d::Zero();
+  return distance(pos);
+}
+
 Wall::Wall(Vector3d const &normal, double dist) : m_dist(dist) {
   check_finite("Wall", "normal", normal);
   require(normal.norm() > 0., "Wall", "normal", "a non-zero vector", normal.transpose());
@@ -30,6 +43,11 @@ double Wall::distance(Vector3d const &pos) const {
   return m_normal.dot(pos) - m_dist;
 }
 
+double Wall::distance_and_normal(Vector3d const &pos, Vector3d &normal) const {
+  normal = m_normal;
+  return distance(pos);
+}
+
 Sphere::Sphere(Vector3d const &center, double radius, int direction)
     : m_center(center), m_radius(radius), m_direction(direction) {
   check_finite("Sphere", "center", center);
@@ -39,6 +57,13 @@ Sphere::Sphere(Vector3d const &center, double radius, int direction)
 
 double Sphere::distance(Vector3d const &pos) const {
   return m_direction * ((pos - m_center).norm() - m_radius);
+}
+
+double Sphere::distance_and_normal(Vector3d const &pos, Vector3d &normal) const {
+  Vector3d const d = pos - m_center;
+  double const r = d.norm();
+  normal = r > 0. ? Vector3d(m_direction * d / r) : Vector3d::Zero();
+  return m_direction * (r - m_radius);
 }
 
 Cylinder::Cylinder(Vector3d const &center, Vector3d const &axis, double radius, double length,
@@ -54,18 +79,29 @@ Cylinder::Cylinder(Vector3d const &center, Vector3d const &axis, double radius, 
 }
 
 double Cylinder::distance(Vector3d const &pos) const {
+  Vector3d normal;
+  return distance_and_normal(pos, normal);
+}
+
+double Cylinder::distance_and_normal(Vector3d const &pos, Vector3d &normal) const {
   Vector3d const d = pos - m_center;
   double const z = m_axis.dot(d);
-  double const r = (d - z * m_axis).norm();
+  Vector3d const radial_vector = d - z * m_axis;
+  double const r = radial_vector.norm();
+  Vector3d const radial = r > 0. ? Vector3d(radial_vector / r) : Vector3d::Zero();
+  Vector3d const axial = (z < 0. ? -1. : 1.) * m_axis;
   double const dr = r - m_radius;
   double const dz = std::abs(z) - m_half_length;
   double dist;
-  if (dr <= 0. && dz <= 0.) {
+  if (dr <= 0. && dz <= 0.) { // inside: the nearer of the mantle and the caps
     dist = std::max(dr, dz);
+    normal = dr > dz ? radial : axial;
   } else {
     double const pr = std::max(dr, 0.), pz = std::max(dz, 0.);
     dist = std::sqrt(pr * pr + pz * pz);
+    normal = (pr * radial + pz * axial) / dist;
   }
+  normal *= m_direction;
   return m_direction * dist;
 }
 
@@ -127,6 +163,20 @@ double Union::distance(Vector3d const &pos) const {
   double dist = std::numeric_limits<double>::infinity();
   for (auto const &s : m_shapes)
     dist = std::min(dist, s->distance(pos));
+  return dist;
+}
+
+double Union::distance_and_normal(Vector3d const &pos, Vector3d &normal) const {
+  double dist = std::numeric_limits<double>::infinity();
+  normal = Vector3d::Zero();
+  for (auto const &s : m_shapes) {
+    Vector3d n;
+    double const d = s->distance_and_normal(pos, n);
+    if (d < dist) {
+      dist = d;
+      normal = n;
+    }
+  }
   return dist;
 }
 

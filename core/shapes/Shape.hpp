@@ -20,6 +20,11 @@ public:
   virtual ~Shape() = default;
   /// Signed distance of @p pos from the surface (length units), > 0 outside.
   virtual double distance(Vector3d const &pos) const = 0;
+  /// The signed distance and, in @p normal, its gradient: the unit normal of
+  /// the nearest surface point, pointing away from the shape (zero where it is
+  /// undefined, e.g. at a sphere's centre). The basic shapes give it exactly;
+  /// the default takes central differences of distance() (six more calls).
+  virtual double distance_and_normal(Vector3d const &pos, Vector3d &normal) const;
   bool is_inside(Vector3d const &pos) const { return distance(pos) <= 0.; }
 };
 
@@ -28,6 +33,7 @@ class Wall : public Shape {
 public:
   Wall(Vector3d const &normal, double dist);
   double distance(Vector3d const &pos) const override;
+  double distance_and_normal(Vector3d const &pos, Vector3d &normal) const override;
   Vector3d const &normal() const { return m_normal; }
   double dist() const { return m_dist; }
 
@@ -40,6 +46,7 @@ class Sphere : public Shape {
 public:
   Sphere(Vector3d const &center, double radius, int direction);
   double distance(Vector3d const &pos) const override;
+  double distance_and_normal(Vector3d const &pos, Vector3d &normal) const override;
 
 private:
   Vector3d m_center;
@@ -53,6 +60,7 @@ public:
   Cylinder(Vector3d const &center, Vector3d const &axis, double radius, double length,
            int direction);
   double distance(Vector3d const &pos) const override;
+  double distance_and_normal(Vector3d const &pos, Vector3d &normal) const override;
 
 private:
   Vector3d m_center;
@@ -85,6 +93,7 @@ class Union : public Shape {
 public:
   explicit Union(std::vector<std::shared_ptr<Shape const>> shapes);
   double distance(Vector3d const &pos) const override;
+  double distance_and_normal(Vector3d const &pos, Vector3d &normal) const override;
 
 private:
   std::vector<std::shared_ptr<Shape const>> m_shapes;
@@ -95,6 +104,11 @@ class Inverted : public Shape {
 public:
   explicit Inverted(std::shared_ptr<Shape const> shape);
   double distance(Vector3d const &pos) const override { return -m_shape->distance(pos); }
+  double distance_and_normal(Vector3d const &pos, Vector3d &normal) const override {
+    double const d = -m_shape->distance_and_normal(pos, normal);
+    normal = -normal;
+    return d;
+  }
 
 private:
   std::shared_ptr<Shape const> m_shape;

@@ -1,8 +1,9 @@
 /// @file Error types and parameter checks shared by the whole core.
 ///
-/// Parameter errors are std::invalid_argument (Python: ValueError); a run that
-/// breaks down (NaN, Mach limit) raises SimulationError (Python:
-/// cellflow.SimulationError, a RuntimeError).
+/// Parameter errors are std::invalid_argument (Python: ValueError), those that
+/// would make the time step unstable StabilityError; a run that breaks down
+/// (NaN, Mach limit) raises SimulationError (Python: cellflow.SimulationError,
+/// a RuntimeError).
 #pragma once
 
 #include <sstream>
@@ -16,6 +17,16 @@ namespace cellflow {
 class SimulationError : public std::runtime_error {
 public:
   using std::runtime_error::runtime_error;
+};
+
+/// Parameters that would make an explicit time step unstable (a friction too
+/// large for the time step and the node mass). A parameter error
+/// (std::invalid_argument; Python: cellflow.StabilityError, a ValueError), with
+/// its own type so that callers such as the friction calibration can tell it
+/// from a mistyped parameter without reading the message.
+class StabilityError : public std::invalid_argument {
+public:
+  using std::invalid_argument::invalid_argument;
 };
 
 /// Throws std::invalid_argument "<object>: '<param>' must be <allowed> (got <value>)"

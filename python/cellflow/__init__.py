@@ -13,10 +13,11 @@ Units are the user's; :mod:`cellflow.units` converts SI values into the
 paper's natural system (um, us, 1e-15 kg).
 """
 
-from ._cellflow import SimulationError
+from ._cellflow import SimulationError, StabilityError
 from ._params import ParameterError
 from . import lb, shapes, units, oif, friction, calibration, io, checkpoint
 from .system import System
 
-__all__ = ["System", "lb", "shapes", "units", "oif", "friction", "calibration", "io", "checkpoint", "SimulationError", "ParameterError"]
+__all__ = ["System", "lb", "shapes", "units", "oif", "friction", "calibration", "io", "checkpoint", "SimulationError",
+           "StabilityError", "ParameterError"]
 __version__ = "0.1.0"

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import friction as _friction
-from ._cellflow import SimulationError
+from ._cellflow import SimulationError, StabilityError
 from ._params import ParameterError
 from .lb import LBFluid
 from .oif import OifCell, OifCellType
@@ -290,9 +290,7 @@ def calibrate_friction(setup, experiment="terminal_velocity", bracket=(1.0, 3.5)
         """Relative error of the experiment at xi, None if the run broke down."""
         try:
             r = run(setup, friction=xi, progress=progress, **kwargs)
-        except (SimulationError, ValueError) as err:
-            if isinstance(err, ValueError) and "unstable" not in str(err):
-                raise  # a parameter mistake, not a stability limit
+        except (SimulationError, StabilityError) as err:
             _progress(progress, f"  xi = {xi:.4g} is unstable: {str(err)[:70]}...")
             unstable[0] = min(unstable[0], xi)
             return None

@@ -34,6 +34,7 @@ class System:
         self.thermostat = Thermostat(self)
         self.non_bonded_inter = NonBondedInteractions(self)
         self.constraints = Constraints(self)
+        self.cell_system = CellSystem(self)
         self.cells = []  # the OifCell objects, indexed by cell id
         self._outputs = []  # trajectory writers, see cellflow.io
 
@@ -85,6 +86,36 @@ class System:
             self._lb._core = None
         fluid._core = core
         self._lb = fluid
+
+
+class CellSystem:
+    """How short-range pairs are found (``system.cell_system``, as in ESPResSo).
+
+    Pairs of particles closer than the largest soft-sphere range plus
+    ``skin`` are kept in a Verlet list, rebuilt when a particle has moved more
+    than ``skin / 2`` since. The forces do not depend on the skin; a larger
+    skin means fewer rebuilds and a longer list.
+    """
+
+    def __init__(self, system):
+        self._system = system
+
+    @property
+    def skin(self):
+        """Verlet skin (length units); by default a quarter of the largest pair range."""
+        return self._system._core.skin()
+
+    @skin.setter
+    def skin(self, value):
+        value = real("cell_system", "skin", value)
+        if value < 0:
+            raise ValueError(f"cell_system: 'skin' must be >= 0 (got {value})")
+        self._system._core.set_skin(value)
+
+    @property
+    def pair_list_builds(self):
+        """How often the Verlet list has been built so far."""
+        return self._system._core.pair_list_builds()
 
 
 class Integrator:
