@@ -30,7 +30,9 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 add_library(cellflow_warnings INTERFACE)
 target_compile_options(cellflow_warnings INTERFACE -Wall -Wextra -Wpedantic
   # ISO mode (-std=c++17) would switch off FMA contraction, which the LB kernel relies on
-  -ffp-contract=fast)
+  -ffp-contract=fast
+  # nothing reads errno: without this, sqrt() is a call that keeps loops from vectorising
+  -fno-math-errno)
 if(CELLFLOW_NATIVE)
   target_compile_options(cellflow_warnings INTERFACE -march=native)
 endif()

@@ -4,13 +4,12 @@
 
 #include "oif/Mesh.hpp"
 #include "utils/Vector.hpp"
+#include "utils/math.hpp"
 
 #include <cmath>
 #include <vector>
 
 namespace cellflow::bonded {
-
-constexpr double pi = 3.14159265358979323846;
 
 /// Reference (relaxed) geometry of a mesh, shared by all cells of a type.
 struct MeshReference {
@@ -39,9 +38,9 @@ inline double triangle_area(Vector3d const &a, Vector3d const &b, Vector3d const
 /// edge b-c, in [0, 2 pi): pi for a flat membrane. phi = pi - angle(n1, n2),
 /// and phi -> 2 pi - phi when n1.(d-a) < 0. The angle between the normals is
 /// atan2(|n1 x n2|, n1.n2), accurate also near 0 and pi, where acos of the
-/// cosine loses half the digits.
+/// cosine loses half the digits; the force loop computes it the same way.
 inline double dihedral_angle(Vector3d const &n1, Vector3d const &n2, Vector3d const &d_minus_a) {
-  double const phi = pi - std::atan2(n1.cross(n2).norm(), n1.dot(n2));
+  double const phi = pi - atan2_upper(n1.cross(n2).norm(), n1.dot(n2));
   return n1.dot(d_minus_a) < 0. ? 2. * pi - phi : phi;
 }
 

@@ -1,5 +1,7 @@
 #include "bonded_interactions/OifGlobalForces.hpp"
 
+#include "bonded_interactions/kernels.hpp"
+
 #include "utils/errors.hpp"
 
 #include <cmath>
@@ -12,13 +14,19 @@ OifGlobalForces::OifGlobalForces(double kag_, double kv_) : kag(kag_), kv(kv_) {
 }
 
 SurfaceVolume surface_volume(CellView const &cell) {
-  SurfaceVolume sv;
-  Vector3d const *x = cell.pos;
-  for (auto const &t : cell.mesh.triangles()) {
-    sv.surface += triangle_area(x[t[0]], x[t[1]], x[t[2]]);
-    sv.volume += x[t[0]].dot(x[t[1]].cross(x[t[2]])) / 6.;
+  auto const &triangles = cell.mesh.triangles();
+  double const *xs = cell.pos[0].data();
+  int const n = static_cast<int>(triangles.size());
+  double surface = 0., volume = 0.;
+#pragma omp simd reduction(+ : surface, volume)
+  for (int t = 0; t < n; ++t) {
+    V3 const p0 = load(xs, triangles[t][0]), p1 = load(xs, triangles[t][1]),
+             p2 = load(xs, triangles[t][2]);
+    V3 const normal2 = cross(p1 - p0, p2 - p0);
+    surface += 0.5 * std::sqrt(dot(normal2, normal2));
+    volume += dot(p0, cross(p1, p2)) / 6.;
   }
-  return sv;
+  return {surface, volume};
 }
 
 void OifGlobalForces::add_forces(CellView const &cell) const {
@@ -27,21 +35,11 @@ void OifGlobalForces::add_forces(CellView const &cell) const {
   auto const sv = surface_volume(cell);
   double const area_strain = (sv.surface - cell.reference.surface) / cell.reference.surface;
   double const volume_strain = (sv.volume - cell.reference.volume) / cell.reference.volume;
-  Vector3d const *x = cell.pos;
-  for (auto const &t : cell.mesh.triangles()) {
-    Vector3d const p0 = x[t[0]], p1 = x[t[1]], p2 = x[t[2]]; // copies: no alias with force
-    Vector3d const normal2 = (p1 - p0).cross(p2 - p0);       // outward, |normal2| = 2 A_t
-    double const area = 0.5 * normal2.norm();
-    Vector3d const centroid = (p0 + p1 + p2) / 3.;
-    Vector3d const m0 = centroid - p0, m1 = centroid - p1, m2 = centroid - p2;
-    double const fac =
-        kag * area * area_strain / (m0.squaredNorm() + m1.squaredNorm() + m2.squaredNorm());
-    // kv strain A_t n_in / 3 with n_in = -normal2 / (2 A_t)
-    Vector3d const fv = -kv * volume_strain / 6. * normal2;
-    cell.force[t[0]] += fac * m0 + fv;
-    cell.force[t[1]] += fac * m1 + fv;
-    cell.force[t[2]] += fac * m2 + fv;
-  }
+  // global area: kag A_t strain m_j / sum |m|^2; volume: kv strain A_t n_in / 3
+  // with n_in = -N / (2 A_t)
+  double const kag_ = kag;
+  add_triangle_forces(
+      cell, [=](double area, int) { return kag_ * area * area_strain; }, -kv * volume_strain / 6.);
 }
 
 double OifGlobalForces::energy(CellView const &cell) const {

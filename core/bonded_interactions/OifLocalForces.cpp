@@ -1,7 +1,10 @@
 #include "bonded_interactions/OifLocalForces.hpp"
 
+#include "bonded_interactions/kernels.hpp"
+
 #include "utils/errors.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 
@@ -24,13 +27,6 @@ OifLocalForces::OifLocalForces(double ks_, double kslin_, double kb_, double kal
           "0 when ks > 0 (neo-Hookean ks and linear kslin are alternatives)", kslin);
 }
 
-double OifLocalForces::neo_hookean_kappa(double lambda) {
-  // (lambda^0.5 + lambda^-2.5) / (lambda + lambda^-3) = lambda^0.5 (lambda^3 + 1) / (lambda^4 + 1):
-  // one square root and one division in the edge loop
-  double const l2 = lambda * lambda;
-  return std::sqrt(lambda) * (l2 * lambda + 1.) / (l2 * l2 + 1.);
-}
-
 double OifLocalForces::neo_hookean_energy(double lambda) {
   // 8-point Gauss-Legendre on [1, lambda]: the integrand is smooth, the error is
   // far below round-off for the strains a membrane survives.
@@ -51,60 +47,66 @@ void OifLocalForces::add_forces(CellView const &cell) const {
   auto const &ref = cell.reference;
   Vector3d const *x = cell.pos;
   Vector3d *force = cell.force;
-  for (std::size_t k = 0; k < edges.size(); ++k) {
-    auto const &e = edges[k];
-    // copies, not references: the force stores below could alias them
-    Vector3d const a = x[e.a], b = x[e.b], c = x[e.c], d = x[e.d];
-    Vector3d const bc = b - c;
-    double const length = bc.norm();
-    double const inv_length = 1. / length;
-    Vector3d fa = Vector3d::Zero(), fb = Vector3d::Zero(), fc = Vector3d::Zero(),
-             fd = Vector3d::Zero();
-    if (ks > 0. || kslin > 0.) {
-      double const l0 = ref.edge_length[k];
-      double const stiffness = ks > 0. ? ks * neo_hookean_kappa(length / l0) : kslin;
-      Vector3d const f = (-stiffness * (length - l0) * inv_length) * bc;
-      fb += f;
-      fc -= f;
-    }
-    if (kb > 0.) {
-      // n1 = (a - b) x (c - b) and n2 = (c - b) x (d - b), the triangle normals
-      // of the angle, also give the gradient of phi
-      Vector3d const cb = c - b;
-      Vector3d const n1 = (a - b).cross(cb), n2 = cb.cross(d - b);
-      double const fac = kb * (dihedral_angle(n1, n2, d - a) - ref.edge_angle[k]);
-      double const g1 = fac / n1.squaredNorm(), g2 = fac / n2.squaredNorm();
-      fa += (g1 * length) * n1;
-      fd += (g2 * length) * n2;
+  double const *xs = x[0].data(); // Vector3d is three contiguous doubles
+  double const *vs = cell.vel[0].data();
+  double const *l0s = ref.edge_length.data(), *phi0s = ref.edge_angle.data();
+  // the moduli as locals: the force stores cannot alias them
+  double const ks_ = ks, kslin_ = kslin, kb_ = kb, kvisc_ = kvisc;
+  bool const stretch = ks_ > 0. || kslin_ > 0., bend = kb_ > 0., visc = kvisc_ > 0.;
+  int const n_edges = static_cast<int>(edges.size());
+  alignas(64) double out[12][batch_size]; // fa, fb, fc, fd (x, y, z each) per edge
+  for (int k0 = 0; k0 < n_edges; k0 += batch_size) {
+    int const m = std::min(batch_size, n_edges - k0);
+    oif::Edge const *batch = edges.data() + k0;
+#pragma omp simd
+    for (int j = 0; j < m; ++j) {
+      oif::Edge const e = batch[j];
+      V3 const a = load(xs, e.a), b = load(xs, e.b), c = load(xs, e.c), d = load(xs, e.d);
+      V3 const bc = b - c;
+      double const length = std::sqrt(dot(bc, bc));
+      double const inv_length = 1. / length;
+      // stretching: F_b = -(ks kappa(L/L0) or kslin) (L - L0) (b - c)/L
+      double const l0 = l0s[k0 + j];
+      double const stiffness = ks_ > 0. ? ks_ * neo_hookean_kappa(length / l0) : kslin_;
+      double const s = stretch ? -stiffness * (length - l0) * inv_length : 0.;
+      // bending: n1 = (a - b) x (c - b) and n2 = (c - b) x (d - b), the
+      // triangle normals of the angle, also give the gradient of phi
+      V3 const cb = c - b;
+      V3 const n1 = cross(a - b, cb), n2 = cross(cb, d - b);
+      V3 const n12 = cross(n1, n2);
+      double const theta = atan2_upper(std::sqrt(dot(n12, n12)), dot(n1, n2));
+      double const phi = dot(n1, d - a) < 0. ? pi + theta : pi - theta; // dihedral_angle()
+      double const fac = bend ? kb_ * (phi - phi0s[k0 + j]) : 0.;
+      double const g1 = fac / dot(n1, n1), g2 = fac / dot(n2, n2);
       double const h1 = g1 * inv_length, h2 = g2 * inv_length;
-      fb -= (h1 * bc.dot(a - c)) * n1 + (h2 * bc.dot(d - c)) * n2;
-      fc -= (h1 * bc.dot(b - a)) * n1 + (h2 * bc.dot(b - d)) * n2;
+      // membrane viscosity: F_b = kvisc [(b - c).(v_c - v_b)/L^2] (b - c)
+      double const v =
+          visc ? kvisc_ * dot(bc, load(vs, e.c) - load(vs, e.b)) * inv_length * inv_length : 0.;
+      V3 const fa = bend ? (g1 * length) * n1 : V3{0., 0., 0.};
+      V3 const fd = bend ? (g2 * length) * n2 : V3{0., 0., 0.};
+      V3 const fb_bend = (h1 * dot(bc, a - c)) * n1 + (h2 * dot(bc, d - c)) * n2;
+      V3 const fc_bend = (h1 * dot(bc, b - a)) * n1 + (h2 * dot(bc, b - d)) * n2;
+      V3 const pair = (s + v) * bc;
+      V3 const fb = bend ? pair - fb_bend : pair;
+      V3 const fc = bend ? V3{0., 0., 0.} - pair - fc_bend : V3{0., 0., 0.} - pair;
+      out[0][j] = fa.x, out[1][j] = fa.y, out[2][j] = fa.z;
+      out[3][j] = fb.x, out[4][j] = fb.y, out[5][j] = fb.z;
+      out[6][j] = fc.x, out[7][j] = fc.y, out[8][j] = fc.z;
+      out[9][j] = fd.x, out[10][j] = fd.y, out[11][j] = fd.z;
     }
-    if (kvisc > 0.) {
-      Vector3d const f =
-          (kvisc * bc.dot(cell.vel[e.c] - cell.vel[e.b]) * inv_length * inv_length) * bc;
-      fb += f;
-      fc -= f;
+    for (int j = 0; j < m; ++j) {
+      oif::Edge const &e = batch[j];
+      int const nodes[4] = {e.a, e.b, e.c, e.d};
+      for (int q = 0; q < 4; ++q)
+        force[nodes[q]] += Vector3d(out[3 * q][j], out[3 * q + 1][j], out[3 * q + 2][j]);
     }
-    force[e.a] += fa;
-    force[e.b] += fb;
-    force[e.c] += fc;
-    force[e.d] += fd;
   }
   if (kal > 0.) {
     // Equivalent to ESPResSo's three visits per triangle with a factor 1/3 each.
-    auto const &triangles = cell.mesh.triangles();
-    for (std::size_t t = 0; t < triangles.size(); ++t) {
-      auto const &tr = triangles[t];
-      Vector3d const p0 = x[tr[0]], p1 = x[tr[1]], p2 = x[tr[2]];
-      Vector3d const centroid = (p0 + p1 + p2) / 3.;
-      Vector3d const m0 = centroid - p0, m1 = centroid - p1, m2 = centroid - p2;
-      double const fac = kal * (triangle_area(p0, p1, p2) - ref.triangle_area[t]) /
-                         (m0.squaredNorm() + m1.squaredNorm() + m2.squaredNorm());
-      force[tr[0]] += fac * m0;
-      force[tr[1]] += fac * m1;
-      force[tr[2]] += fac * m2;
-    }
+    double const *a0 = ref.triangle_area.data();
+    double const kal_ = kal;
+    add_triangle_forces(
+        cell, [=](double area, int t) { return kal_ * (area - a0[t]); }, 0.);
   }
 }
 

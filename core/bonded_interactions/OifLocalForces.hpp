@@ -20,6 +20,8 @@
 
 #include "bonded_interactions/CellView.hpp"
 
+#include <cmath>
+
 namespace cellflow::bonded {
 
 struct OifLocalForces {
@@ -33,8 +35,13 @@ struct OifLocalForces {
   /// not the potential of the local-area force.
   double energy(CellView const &cell) const;
 
-  /// The neo-Hookean factor kappa(lambda) of the paper's eq. (4).
-  static double neo_hookean_kappa(double lambda);
+  /// The neo-Hookean factor kappa(lambda) of the paper's eq. (4):
+  /// (lambda^0.5 + lambda^-2.5) / (lambda + lambda^-3) = lambda^0.5 (lambda^3 + 1) / (lambda^4 +
+  /// 1), one square root and one division (inline: the edge loop vectorises over it).
+  static double neo_hookean_kappa(double lambda) {
+    double const l2 = lambda * lambda;
+    return std::sqrt(lambda) * (l2 * lambda + 1.) / (l2 * l2 + 1.);
+  }
   /// int_1^lambda kappa(s) (s - 1) ds (stretching energy per ks L0^2).
   static double neo_hookean_energy(double lambda);
 

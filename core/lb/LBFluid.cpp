@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 namespace cellflow::lb {
@@ -56,6 +57,8 @@ LBFluid::LBFluid(LBParameters const &params, Vector3d const &box_l) : m_params(p
     m_shift[i] = m_block.shift(c[i][0], c[i][1], c[i][2]);
   // each direction array starts on a cache line
   std::ptrdiff_t const stride = (m_block.size + 7) / 8 * 8;
+  require(stride < std::numeric_limits<std::int32_t>::max(), "LBFluid", "box_l",
+          "at most 2^31 lattice nodes per block (coupling stencils use 32-bit indices)", stride);
   m_block.size = stride;
   for (auto &p : m_pop)
     p.assign(static_cast<std::size_t>(Q * stride), 0.);
@@ -566,61 +569,75 @@ void LBFluid::add_node_force_density(Vector3i const &node, Vector3d const &f) {
   m_force_active = true;
 }
 
-bool LBFluid::stencil(Vector3d const &pos, std::ptrdiff_t *index, double *weight) const {
-  // node i has its centre at (i + 1/2) agrid
-  Vector3d const s = pos / m_params.agrid - Vector3d::Constant(0.5);
-  std::array<std::array<int, 2>, 3> node; // the two node coordinates along each axis
-  Vector3d frac;
-  for (int d = 0; d < 3; ++d) {
-    double const f = std::floor(s[d]);
-    int const n = m_block.n[d];
-    int const base =
-        f >= 0. && f < n ? static_cast<int>(f) : static_cast<int>(f - n * std::floor(f / n)) % n;
-    node[d] = {base + LatticeBlock::ghost, (base + 1 == n ? 0 : base + 1) + LatticeBlock::ghost};
-    frac[d] = s[d] - f;
-  }
-  double total = 0.;
-  for (int k = 0; k < 8; ++k) {
-    int const dx = k & 1, dy = (k >> 1) & 1, dz = (k >> 2) & 1;
-    std::ptrdiff_t const idx = m_block.index(node[0][dx], node[1][dy], node[2][dz]);
-    double const w = (dx ? frac[0] : 1. - frac[0]) * (dy ? frac[1] : 1. - frac[1]) *
-                     (dz ? frac[2] : 1. - frac[2]);
-    index[k] = idx;
-    weight[k] = is_fluid(idx) ? w : 0.;
-    total += weight[k];
-  }
-  if (!(total > 1e-12))
-    return false;
-  for (int k = 0; k < 8; ++k)
-    weight[k] /= total;
-  return true;
-}
-
 void LBFluid::build_stencils(std::vector<Vector3d> const &pos) {
   Stencils &st = m_stencils;
   st.valid = false;
   int const n = static_cast<int>(pos.size());
+  int const lost = first_index(n, [&](int p) { return !pos[p].allFinite(); });
+  if (lost < n)
+    throw SimulationError("LB coupling: the position of coupled particle " + std::to_string(lost) +
+                          " is not finite");
   std::size_t const entries = 8 * static_cast<std::size_t>(n);
   st.index.resize(entries);
   st.weight.resize(entries);
   st.slot.resize(entries);
-  int const failed = first_index(n, [&](int p) {
-    return !pos[p].allFinite() || !stencil(pos[p], &st.index[8 * p], &st.weight[8 * p]);
-  });
-  if (failed < n) {
+  m_stencil_total.resize(pos.size());
+  // The 8 nodes around each position (node i has its centre at (i + 1/2) agrid)
+  // and their trilinear weights, renormalised over the fluid nodes; written
+  // without branches, so that the loop vectorises.
+  double const inv_agrid = 1. / m_params.agrid;
+  int const nx = m_block.n[0], ny = m_block.n[1], nz = m_block.n[2];
+  auto const sy = static_cast<std::int32_t>(m_block.stride_y);
+  auto const sz = static_cast<std::int32_t>(m_block.stride_z);
+  double const *mask = m_mask.data();
+  std::int32_t *index = st.index.data();
+  double *weight = st.weight.data();
+  double *total_out = m_stencil_total.data();
+#pragma omp parallel for simd schedule(static) if (n > parallel_items)
+  for (int p = 0; p < n; ++p) {
+    double const s0 = pos[p][0] * inv_agrid - 0.5, s1 = pos[p][1] * inv_agrid - 0.5,
+                 s2 = pos[p][2] * inv_agrid - 0.5;
+    double const f0 = std::floor(s0), f1 = std::floor(s1), f2 = std::floor(s2);
+    // periodic image of the lower node (the ghost layer shifts indices by 1)
+    int b0 = static_cast<int>(f0 - nx * std::floor(f0 / nx));
+    int b1 = static_cast<int>(f1 - ny * std::floor(f1 / ny));
+    int b2 = static_cast<int>(f2 - nz * std::floor(f2 / nz));
+    // rounding of far images
+    b0 = b0 < 0 || b0 >= nx ? 0 : b0, b1 = b1 < 0 || b1 >= ny ? 0 : b1;
+    b2 = b2 < 0 || b2 >= nz ? 0 : b2;
+    std::int32_t const x[2] = {b0 + 1, b0 + 1 == nx ? 1 : b0 + 2};
+    std::int32_t const y[2] = {sy * (b1 + 1), sy * (b1 + 1 == ny ? 1 : b1 + 2)};
+    std::int32_t const z[2] = {sz * (b2 + 1), sz * (b2 + 1 == nz ? 1 : b2 + 2)};
+    double const wx[2] = {1. - (s0 - f0), s0 - f0}, wy[2] = {1. - (s1 - f1), s1 - f1},
+                 wz[2] = {1. - (s2 - f2), s2 - f2};
+    double total = 0.;
+    for (int k = 0; k < 8; ++k) {
+      int const dx = k & 1, dy = (k >> 1) & 1, dz = (k >> 2) & 1;
+      std::int32_t const idx = x[dx] + y[dy] + z[dz];
+      double const w = wx[dx] * wy[dy] * wz[dz] * mask[idx]; // 0 on a boundary node
+      index[8 * p + k] = idx;
+      weight[8 * p + k] = w;
+      total += w;
+    }
+    double const inv_total = total > 1e-12 ? 1. / total : 0.;
+    for (int k = 0; k < 8; ++k)
+      weight[8 * p + k] *= inv_total;
+    total_out[p] = total;
+  }
+  int const solid = first_index(n, [&](int p) { return !(m_stencil_total[p] > 1e-12); });
+  if (solid < n) {
     std::ostringstream msg;
-    if (!pos[failed].allFinite())
-      msg << "LB coupling: the position of coupled particle " << failed << " is not finite";
-    else
-      msg << "LB coupling: the particle at " << pos[failed].transpose()
-          << " has no fluid node around it (it is inside a boundary)";
+    msg << "LB coupling: the particle at " << pos[solid].transpose()
+        << " has no fluid node around it (it is inside a boundary)";
     throw SimulationError(msg.str());
   }
   // Number the touched fluid nodes in lattice order, so that their moments
   // and forces are visited with the memory access pattern of the kernel:
-  // mark them (-2), sweep the marked range, then look the slots up.
+  // mark them (-2), sweep the marked range, then look the slots up. Entries of
+  // weight 0 (boundary nodes) point to the extra slot past the last one,
+  // whose velocity and inverse density are 0.
   constexpr int touched = -2;
-  std::ptrdiff_t lo = m_block.size, hi = -1;
+  std::int32_t lo = std::numeric_limits<std::int32_t>::max(), hi = -1;
   for (std::size_t e = 0; e < entries; ++e)
     if (st.weight[e] != 0.) {
       m_node_slot[st.index[e]] = touched;
@@ -628,28 +645,28 @@ void LBFluid::build_stencils(std::vector<Vector3d> const &pos) {
       hi = std::max(hi, st.index[e]);
     }
   st.node.clear();
-  for (std::ptrdiff_t idx = lo; idx <= hi; ++idx)
+  for (std::int32_t idx = lo; idx <= hi; ++idx)
     if (m_node_slot[idx] == touched) {
       m_node_slot[idx] = static_cast<int>(st.node.size());
       st.node.push_back(idx);
     }
-  std::size_t const slots = st.node.size();
-  st.first.assign(slots + 1, 0);
+  int const slots = static_cast<int>(st.node.size());
+  st.first.assign(static_cast<std::size_t>(slots) + 1, 0);
   for (std::size_t e = 0; e < entries; ++e) {
-    st.slot[e] = st.weight[e] != 0. ? m_node_slot[st.index[e]] : -1;
-    if (st.slot[e] >= 0)
+    st.slot[e] = st.weight[e] != 0. ? m_node_slot[st.index[e]] : slots;
+    if (st.slot[e] < slots)
       ++st.first[st.slot[e] + 1];
   }
   for (auto idx : st.node)
     m_node_slot[idx] = -1;
   // each node's stencil entries in particle order (counting sort)
-  for (std::size_t s = 0; s < slots; ++s)
+  for (int s = 0; s < slots; ++s)
     st.first[s + 1] += st.first[s];
   st.entries.resize(static_cast<std::size_t>(st.first[slots]));
   std::vector<int> &cursor = m_node_slot_cursor;
   cursor.assign(st.first.begin(), st.first.end() - 1);
   for (std::size_t e = 0; e < entries; ++e)
-    if (st.slot[e] >= 0)
+    if (st.slot[e] < slots)
       st.entries[cursor[st.slot[e]]++] = static_cast<int>(e);
   st.pos = pos;
   st.valid = true;
@@ -661,35 +678,33 @@ void LBFluid::interpolate_velocities(std::vector<Vector3d> const &pos, bool half
   build_stencils(pos);
   Stencils const &st = m_stencils;
   int const slots = static_cast<int>(st.node.size());
-  m_slot_rho.resize(slots);
-  m_slot_j.resize(slots);
+  m_slot_inv_rho.resize(static_cast<std::size_t>(slots) + 1);
+  m_slot_u.resize(static_cast<std::size_t>(slots) + 1);
+  m_slot_inv_rho[slots] = 0.; // the slot of the boundary entries
+  m_slot_u[slots].setZero();
   Vector3d const half_ext = half_force ? Vector3d(0.5 * m_ext_force_lu) : Vector3d::Zero();
+  double const to_lu = m_params.velocity_to_lu();
 #pragma omp parallel for schedule(static) if (slots > parallel_items)
   for (int s = 0; s < slots; ++s) {
-    auto [rho, j] = moments(st.node[s]);
-    if (half_force)
-      j += half_ext;
-    m_slot_rho[s] = rho;
-    m_slot_j[s] = j;
+    auto const [rho, j] = moments(st.node[s]);
+    double const inv_rho = 1. / rho;
+    m_slot_inv_rho[s] = inv_rho;
+    m_slot_u[s] = (j + half_ext) * (inv_rho / to_lu);
   }
   int const n = static_cast<int>(pos.size());
   u.resize(pos.size());
   if (self_coefficient)
     self_coefficient->resize(pos.size());
-  double const to_lu = m_params.velocity_to_lu();
 #pragma omp parallel for schedule(static) if (n > parallel_items)
   for (int p = 0; p < n; ++p) {
     Vector3d v = Vector3d::Zero();
     double self = 0.;
     for (int k = 8 * p; k < 8 * p + 8; ++k) {
-      int const slot = st.slot[k];
-      if (slot < 0)
-        continue;
-      double const w = st.weight[k], rho = m_slot_rho[slot];
-      v += w * m_slot_j[slot] / rho;
-      self += w * w / rho;
+      double const w = st.weight[k];
+      v += w * m_slot_u[st.slot[k]];
+      self += w * w * m_slot_inv_rho[st.slot[k]];
     }
-    u[p] = v / to_lu;
+    u[p] = v;
     if (self_coefficient) // rho_lu = rho a^3, the fluid mass of a node's cell
       (*self_coefficient)[p] = self;
   }

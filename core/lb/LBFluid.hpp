@@ -157,21 +157,19 @@ private:
 
   /// The coupling stencils of one set of positions: particle p touches lattice
   /// node index[8p + k] with weight[8p + k] (renormalised over the fluid nodes,
-  /// 0 for a boundary node). The fluid nodes touched are numbered by slot:
-  /// slot[8p + k] (-1 for weight 0), node[s] its lattice index, and the
-  /// stencil entries of slot s are entries[first[s] .. first[s + 1]), in
-  /// particle order.
+  /// 0 for a boundary node). The fluid nodes touched are numbered by slot, in
+  /// lattice order: slot[8p + k] (node.size() for weight 0), node[s] its
+  /// lattice index, and the stencil entries of slot s are
+  /// entries[first[s] .. first[s + 1]), in particle order.
   struct Stencils {
     std::vector<Vector3d> pos; ///< the positions they were built for
     bool valid = false;
-    std::vector<std::ptrdiff_t> index;
+    std::vector<std::int32_t> index;
     std::vector<double> weight;
     std::vector<int> slot;
-    std::vector<std::ptrdiff_t> node;
+    std::vector<std::int32_t> node;
     std::vector<int> first, entries;
   };
-  /// The 8 nodes around @p pos and their weights; false if there is no fluid node among them.
-  bool stencil(Vector3d const &pos, std::ptrdiff_t *index, double *weight) const;
   /// Builds m_stencils for @p pos. @throws SimulationError as interpolate_velocities().
   void build_stencils(std::vector<Vector3d> const &pos);
 
@@ -198,8 +196,9 @@ private:
   Stencils m_stencils;
   std::vector<int> m_node_slot;          ///< per padded node, its slot while stencils are built
   std::vector<int> m_node_slot_cursor;   ///< fill position per slot while stencils are built
-  std::vector<double> m_slot_rho;        ///< per slot: density (lattice units)
-  std::vector<Vector3d> m_slot_j;        ///< per slot: momentum density (lattice units)
+  std::vector<double> m_stencil_total;   ///< per particle: fluid weight before renormalising
+  std::vector<double> m_slot_inv_rho;    ///< per slot: 1/density (lattice units)
+  std::vector<Vector3d> m_slot_u;        ///< per slot: velocity (physical units)
   std::vector<Vector3d> m_particle_f_lu; ///< per particle: force density to spread
   Vector3d m_ext_force_lu = Vector3d::Zero();
   double m_gamma_shear = 0., m_gamma_bulk = 0., m_rho0_lu = 0.;

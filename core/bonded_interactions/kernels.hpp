@@ -1,0 +1,77 @@
+/// @file Building blocks of the vectorised membrane loops.
+///
+/// A term's loop over edges or triangles runs in batches: a `#pragma omp simd`
+/// loop computes the forces of a batch from gathered node positions into
+/// arrays, then a scalar loop adds them to the nodes (several items share a
+/// node, so that part cannot be vectorised). Positions are read as plain
+/// doubles (an Eigen Vector3d is three contiguous doubles) into the small V3
+/// below, which GCC vectorises where it does not vectorise Eigen's 3-vectors.
+#pragma once
+
+#include "bonded_interactions/CellView.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace cellflow::bonded {
+
+/// Items per batch of a vectorised membrane loop.
+constexpr int batch_size = 64;
+
+struct V3 {
+  double x, y, z;
+};
+inline V3 operator+(V3 const &a, V3 const &b) {
+  return {a.x + b.x, a.y + b.y, a.z + b.z};
+}
+inline V3 operator-(V3 const &a, V3 const &b) {
+  return {a.x - b.x, a.y - b.y, a.z - b.z};
+}
+inline V3 operator*(double s, V3 const &a) {
+  return {s * a.x, s * a.y, s * a.z};
+}
+inline double dot(V3 const &a, V3 const &b) {
+  return a.x * b.x + a.y * b.y + a.z * b.z;
+}
+inline V3 cross(V3 const &a, V3 const &b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+/// Node @p i of a position (or velocity) array seen as doubles.
+inline V3 load(double const *x, int i) {
+  return {x[3 * i], x[3 * i + 1], x[3 * i + 2]};
+}
+
+/// For every triangle t of the cell, with P_j its nodes, A its area, T its
+/// centroid, m_j = T - P_j and N = (P1 - P0) x (P2 - P0) (outward, |N| = 2A):
+///   F_j += alpha(A, t) / (|m_0|^2 + |m_1|^2 + |m_2|^2) m_j + beta N.
+/// The local-area, global-area and volume terms all have this form.
+template <typename Alpha> void add_triangle_forces(CellView const &cell, Alpha alpha, double beta) {
+  auto const &triangles = cell.mesh.triangles();
+  double const *xs = cell.pos[0].data();
+  Vector3d *force = cell.force;
+  int const n = static_cast<int>(triangles.size());
+  alignas(64) double out[9][batch_size];
+  for (int t0 = 0; t0 < n; t0 += batch_size) {
+    int const m = std::min(batch_size, n - t0);
+    oif::Triangle const *batch = triangles.data() + t0;
+#pragma omp simd
+    for (int j = 0; j < m; ++j) {
+      V3 const p0 = load(xs, batch[j][0]), p1 = load(xs, batch[j][1]), p2 = load(xs, batch[j][2]);
+      V3 const normal2 = cross(p1 - p0, p2 - p0);
+      double const area = 0.5 * std::sqrt(dot(normal2, normal2));
+      V3 const centroid = (1. / 3.) * (p0 + p1 + p2);
+      V3 const m0 = centroid - p0, m1 = centroid - p1, m2 = centroid - p2;
+      double const fac = alpha(area, t0 + j) / (dot(m0, m0) + dot(m1, m1) + dot(m2, m2));
+      V3 const f0 = fac * m0 + beta * normal2, f1 = fac * m1 + beta * normal2,
+               f2 = fac * m2 + beta * normal2;
+      out[0][j] = f0.x, out[1][j] = f0.y, out[2][j] = f0.z;
+      out[3][j] = f1.x, out[4][j] = f1.y, out[5][j] = f1.z;
+      out[6][j] = f2.x, out[7][j] = f2.y, out[8][j] = f2.z;
+    }
+    for (int j = 0; j < m; ++j)
+      for (int q = 0; q < 3; ++q)
+        force[batch[j][q]] += Vector3d(out[3 * q][j], out[3 * q + 1][j], out[3 * q + 2][j]);
+  }
+}
+
+} // namespace cellflow::bonded
