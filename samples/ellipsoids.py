@@ -34,12 +34,12 @@ TABLE2 = (("oblate", 594, 3.0, 1.5), ("oblate", 130, 4.0, 1.0), ("oblate", 1026,
 
 def stable_node_mass(xi, edge, kb=0.5, dt=0.1, mass=0.25, margin=1.2):
     """The paper's 0.25 pg, raised where velocity Verlet would be unstable:
-    the friction needs xi dt (1/m + 8/27) <= margin, the bending of short edges
+    the friction needs xi dt (1/m + (8/27)/(rho agrid^3)) <= margin (the
+    coupling's own rule, friction.stable_node_mass), the bending of short edges
     m >= 16 kb dt^2 / edge^2 (an empirical bound: the 594-node oblate, edges
     0.39 um, blows up with 0.25 pg and runs with 0.5 pg; edges of 0.53 um run
     with 0.25 pg)."""
-    limit = margin / (xi * dt) - 8 / 27
-    friction_mass = mass if limit <= 0 else 1 / limit
+    friction_mass = friction.stable_node_mass(xi, dt, si.density(1025.0), 1.0, limit=margin)
     return max(mass, friction_mass, 16 * kb * dt * dt / edge ** 2)
 
 

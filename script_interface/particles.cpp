@@ -52,7 +52,15 @@ void def_vector_field(py::class_<System, std::shared_ptr<System>> &c, char const
 }
 } // namespace
 
-void bind_particles(py::module_ &, py::class_<System, std::shared_ptr<System>> &c) {
+void bind_particles(py::module_ &m, py::class_<System, std::shared_ptr<System>> &c) {
+  m.def(
+      "coupling_min_stable_mass",
+      [](double xi, double dt, double fluid_mass, std::string const &scheme, double limit) {
+        return coupling::LBCoupling::min_stable_mass(xi, dt, fluid_mass,
+                                                     coupling::scheme_from_string(scheme), limit);
+      },
+      py::arg("xi"), py::arg("time_step"), py::arg("fluid_mass"), py::arg("scheme"),
+      py::arg("limit"));
   c.def_property_readonly("n_particles", [](System const &s) { return s.particles().size(); })
       .def(
           "add_particles",

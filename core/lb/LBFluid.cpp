@@ -4,6 +4,8 @@
 #include "utils/errors.hpp"
 #include "utils/parallel.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -397,7 +399,8 @@ void LBFluid::clear_boundaries() {
 }
 
 void LBFluid::rebuild_boundaries() {
-  m_stencils.valid = false; // their weights depend on which nodes are fluid
+  // their weights and slots depend on which nodes are fluid
+  m_stencils.valid = m_stencils.valid_nodes = false;
   Vector3i const &n = m_block.n;
   std::fill(m_mask.begin(), m_mask.end(), 0.);
   std::fill(m_boundary.begin(), m_boundary.end(), -1);
@@ -578,9 +581,8 @@ void LBFluid::build_stencils(std::vector<Vector3d> const &pos) {
     throw SimulationError("LB coupling: the position of coupled particle " + std::to_string(lost) +
                           " is not finite");
   std::size_t const entries = 8 * static_cast<std::size_t>(n);
-  st.index.resize(entries);
+  m_new_index.resize(entries);
   st.weight.resize(entries);
-  st.slot.resize(entries);
   m_stencil_total.resize(pos.size());
   // The 8 nodes around each position (node i has its centre at (i + 1/2) agrid)
   // and their trilinear weights, renormalised over the fluid nodes; written
@@ -590,7 +592,7 @@ void LBFluid::build_stencils(std::vector<Vector3d> const &pos) {
   auto const sy = static_cast<std::int32_t>(m_block.stride_y);
   auto const sz = static_cast<std::int32_t>(m_block.stride_z);
   double const *mask = m_mask.data();
-  std::int32_t *index = st.index.data();
+  std::int32_t *index = m_new_index.data();
   double *weight = st.weight.data();
   double *total_out = m_stencil_total.data();
 #pragma omp parallel for simd schedule(static) if (n > parallel_items)
@@ -631,45 +633,114 @@ void LBFluid::build_stencils(std::vector<Vector3d> const &pos) {
         << " has no fluid node around it (it is inside a boundary)";
     throw SimulationError(msg.str());
   }
+  st.pos = pos;
+  // The nodes of the stencils change only when a particle crosses a lattice
+  // plane: keep the numbering of the nodes until then.
+  if (st.valid_nodes && m_new_index == st.index) {
+    st.valid = true;
+    return;
+  }
+  st.index.swap(m_new_index);
+  st.slot.resize(entries);
   // Number the touched fluid nodes in lattice order, so that their moments
   // and forces are visited with the memory access pattern of the kernel:
-  // mark them (-2), sweep the marked range, then look the slots up. Entries of
-  // weight 0 (boundary nodes) point to the extra slot past the last one,
-  // whose velocity and inverse density are 0.
+  // mark them (-2), sweep the marked range, then look the slots up. Entries on
+  // boundary nodes (weight 0) point to the extra slot past the last one, whose
+  // velocity and inverse density are 0.
+  number_stencil_nodes();
+  st.valid = st.valid_nodes = true;
+}
+
+void LBFluid::number_stencil_nodes() {
+  Stencils &st = m_stencils;
+  auto const entries = static_cast<std::ptrdiff_t>(st.index.size());
+  std::int32_t const *index = st.index.data();
+  double const *mask = m_mask.data();
+  int *node_slot = m_node_slot.data();
+  int const threads = entries > 8 * parallel_items ? omp_get_max_threads() : 1;
   constexpr int touched = -2;
   std::int32_t lo = std::numeric_limits<std::int32_t>::max(), hi = -1;
-  for (std::size_t e = 0; e < entries; ++e)
-    if (st.weight[e] != 0.) {
-      m_node_slot[st.index[e]] = touched;
-      lo = std::min(lo, st.index[e]);
-      hi = std::max(hi, st.index[e]);
+#pragma omp parallel for schedule(static) reduction(min                                            \
+                                                    : lo) reduction(max                            \
+                                                                    : hi) num_threads(threads)
+  for (std::ptrdiff_t e = 0; e < entries; ++e)
+    if (mask[index[e]] != 0.) {
+#pragma omp atomic write
+      node_slot[index[e]] = touched; // the same value from every thread
+      lo = std::min(lo, index[e]);
+      hi = std::max(hi, index[e]);
     }
-  st.node.clear();
-  for (std::int32_t idx = lo; idx <= hi; ++idx)
-    if (m_node_slot[idx] == touched) {
-      m_node_slot[idx] = static_cast<int>(st.node.size());
-      st.node.push_back(idx);
+  // Every thread takes a contiguous part of the marked range and of the
+  // entries, in order, so that the numbering and the order of the entries are
+  // those of a serial pass whatever the number of threads.
+  std::vector<int> &part = m_part_offsets;
+  std::vector<int> &offsets = m_slot_offsets;
+  int slots = 0;
+#pragma omp parallel num_threads(threads)
+  {
+    int const t = omp_get_thread_num(), nt = omp_get_num_threads();
+    auto const share = [&](std::ptrdiff_t begin, std::ptrdiff_t end, int k) {
+      return begin + (end - begin) * k / nt;
+    };
+#pragma omp single
+    part.assign(static_cast<std::size_t>(nt) + 1, 0);
+    // number the marked nodes in lattice order
+    std::ptrdiff_t const from = share(lo, hi + 1, t), to = share(lo, hi + 1, t + 1);
+    int count = 0;
+    for (std::ptrdiff_t idx = from; idx < to; ++idx)
+      count += node_slot[idx] == touched;
+    part[t + 1] = count;
+#pragma omp barrier
+#pragma omp single
+    {
+      for (int k = 0; k < nt; ++k)
+        part[k + 1] += part[k];
+      slots = part[nt];
+      st.node.resize(static_cast<std::size_t>(slots));
+      offsets.assign(static_cast<std::size_t>(nt) * slots, 0);
     }
-  int const slots = static_cast<int>(st.node.size());
-  st.first.assign(static_cast<std::size_t>(slots) + 1, 0);
-  for (std::size_t e = 0; e < entries; ++e) {
-    st.slot[e] = st.weight[e] != 0. ? m_node_slot[st.index[e]] : slots;
-    if (st.slot[e] < slots)
-      ++st.first[st.slot[e] + 1];
+    int slot = part[t];
+    for (std::ptrdiff_t idx = from; idx < to; ++idx)
+      if (node_slot[idx] == touched) {
+        node_slot[idx] = slot;
+        st.node[slot++] = static_cast<std::int32_t>(idx);
+      }
+#pragma omp barrier
+    // slots of the entries (boundary entries: the extra slot past the last),
+    // and the number per slot in this thread's part of the entries
+    std::ptrdiff_t const e0 = share(0, entries, t), e1 = share(0, entries, t + 1);
+    int *count_of = offsets.data() + static_cast<std::ptrdiff_t>(t) * slots;
+    for (std::ptrdiff_t e = e0; e < e1; ++e) {
+      st.slot[e] = mask[index[e]] != 0. ? node_slot[index[e]] : slots;
+      if (st.slot[e] < slots)
+        ++count_of[st.slot[e]];
+    }
+#pragma omp barrier
+#pragma omp single
+    {
+      // where each slot's entries start, and each thread's share of them
+      st.first.resize(static_cast<std::size_t>(slots) + 1);
+      int running = 0;
+      for (int sl = 0; sl < slots; ++sl) {
+        st.first[sl] = running;
+        for (int k = 0; k < nt; ++k) {
+          int &c = offsets[static_cast<std::ptrdiff_t>(k) * slots + sl];
+          int const n = c;
+          c = running;
+          running += n;
+        }
+      }
+      st.first[slots] = running;
+      st.entries.resize(static_cast<std::size_t>(running));
+    }
+    for (std::ptrdiff_t e = e0; e < e1; ++e)
+      if (st.slot[e] < slots)
+        st.entries[count_of[st.slot[e]]++] = static_cast<int>(e);
+#pragma omp barrier
+#pragma omp for schedule(static)
+    for (int sl = 0; sl < slots; ++sl)
+      node_slot[st.node[sl]] = -1;
   }
-  for (auto idx : st.node)
-    m_node_slot[idx] = -1;
-  // each node's stencil entries in particle order (counting sort)
-  for (int s = 0; s < slots; ++s)
-    st.first[s + 1] += st.first[s];
-  st.entries.resize(static_cast<std::size_t>(st.first[slots]));
-  std::vector<int> &cursor = m_node_slot_cursor;
-  cursor.assign(st.first.begin(), st.first.end() - 1);
-  for (std::size_t e = 0; e < entries; ++e)
-    if (st.slot[e] < slots)
-      st.entries[cursor[st.slot[e]]++] = static_cast<int>(e);
-  st.pos = pos;
-  st.valid = true;
 }
 
 void LBFluid::interpolate_velocities(std::vector<Vector3d> const &pos, bool half_force,

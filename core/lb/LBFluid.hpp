@@ -163,7 +163,8 @@ private:
   /// entries[first[s] .. first[s + 1]), in particle order.
   struct Stencils {
     std::vector<Vector3d> pos; ///< the positions they were built for
-    bool valid = false;
+    bool valid = false;        ///< index and weight are those of pos
+    bool valid_nodes = false;  ///< slot, node, first and entries are those of index
     std::vector<std::int32_t> index;
     std::vector<double> weight;
     std::vector<int> slot;
@@ -172,6 +173,8 @@ private:
   };
   /// Builds m_stencils for @p pos. @throws SimulationError as interpolate_velocities().
   void build_stencils(std::vector<Vector3d> const &pos);
+  /// Numbers the fluid nodes of m_stencils.index (slot, node, first, entries).
+  void number_stencil_nodes();
 
   struct Link {
     std::ptrdiff_t source; ///< padded slot pulled by the fluid node (solid or ghost image)
@@ -195,7 +198,9 @@ private:
   std::vector<Vector3d> m_link_momentum; ///< per boundary, reused every step
   Stencils m_stencils;
   std::vector<int> m_node_slot;          ///< per padded node, its slot while stencils are built
-  std::vector<int> m_node_slot_cursor;   ///< fill position per slot while stencils are built
+  std::vector<int> m_part_offsets;       ///< per thread, its first slot while stencils are built
+  std::vector<int> m_slot_offsets;       ///< per thread and slot, its count, then fill position
+  std::vector<std::int32_t> m_new_index; ///< stencil nodes being built, compared with the last
   std::vector<double> m_stencil_total;   ///< per particle: fluid weight before renormalising
   std::vector<double> m_slot_inv_rho;    ///< per slot: 1/density (lattice units)
   std::vector<Vector3d> m_slot_u;        ///< per slot: velocity (physical units)

@@ -64,3 +64,38 @@ TEST(Shapes, UnionIsMinimumAndInvertedIsNegation) {
   Inverted const inv(a);
   EXPECT_DOUBLE_EQ(inv.distance({3, 0, 0}), -2.);
 }
+
+TEST(Shapes, NormalsAreTheGradientOfTheDistance) {
+  // The analytic normals of the wall repulsion against central differences of
+  // distance(): equal to the differencing error, O(h^2) = 1e-10 for h = 1e-5
+  // on surfaces with curvature radius >= 1 (away from edges, where the
+  // gradient jumps), and the same distance as distance().
+  auto sphere = std::make_shared<Sphere>(Vector3d(1, 2, 3), 2., 1);
+  auto tube = std::make_shared<Cylinder>(Vector3d(0, 0, 0), Vector3d(1, 1, 0), 3., 10., -1);
+  auto post = std::make_shared<Cylinder>(Vector3d(5, 0, 0), Vector3d(0, 0, 1), 1., 4., 1);
+  std::vector<std::shared_ptr<Shape const>> shapes{
+      std::make_shared<Wall>(Vector3d(1, 2, -1), 0.5),
+      sphere,
+      std::make_shared<Sphere>(Vector3d(0, 0, 0), 5., -1),
+      tube,
+      post,
+      std::make_shared<Union>(std::vector<std::shared_ptr<Shape const>>{sphere, post}),
+      std::make_shared<Inverted>(sphere)};
+  std::vector<Vector3d> const points{{0.3, -0.7, 1.9}, {2.2, 2.9, 4.4},  {5.4, 0.3, 0.1},
+                                     {5.2, -0.1, 3.1}, {-1.5, 1.1, 0.4}, {6.9, 0.5, -0.8}};
+  double const h = 1e-5;
+  for (std::size_t k = 0; k < shapes.size(); ++k)
+    for (auto const &x : points) {
+      Vector3d numeric;
+      for (int d = 0; d < 3; ++d) {
+        Vector3d dx = Vector3d::Zero();
+        dx[d] = h;
+        numeric[d] = (shapes[k]->distance(x + dx) - shapes[k]->distance(x - dx)) / (2 * h);
+      }
+      Vector3d normal;
+      double const dist = shapes[k]->distance_and_normal(x, normal);
+      EXPECT_DOUBLE_EQ(dist, shapes[k]->distance(x)) << "shape " << k;
+      EXPECT_NEAR(normal.norm(), 1., 1e-12) << "shape " << k;
+      EXPECT_LT((normal - numeric).norm(), 1e-8) << "shape " << k << " at " << x.transpose();
+    }
+}

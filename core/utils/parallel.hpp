@@ -12,8 +12,10 @@
 
 namespace cellflow {
 
-/// Loops over fewer items than this run on one thread (the fork costs a few us).
-constexpr int parallel_items = 256;
+/// Loops over fewer items than this run on one thread: the fork and join of
+/// a parallel region cost a few microseconds, about the time of a whole loop
+/// over one 400-node cell (measured with the shear-cell benchmark).
+constexpr int parallel_items = 2048;
 
 /// The smallest i in [0, n) for which @p pred(i) holds, or n if none does.
 template <typename Pred> int first_index(int n, Pred pred) {

@@ -161,3 +161,21 @@ def reference_friction_fit(kinematic_viscosity, density):
     rho = _positive("reference_friction_fit", "density", density)
     return (1.82 + (5.6 - 1.82) / (5.853658537 - 1.5) * (nu - 1.5)
             + (10.0 - 1.82) / (6.0 - 1.025) * (rho - 1.025))
+
+
+def stable_node_mass(friction, time_step, density, agrid, scheme="espresso", limit=2.0):
+    """The smallest node mass for which the explicit coupling step is stable
+    with a margin: friction * time_step * (1/m + c) <= ``limit`` (< 2), with
+    c = (8/27) / (density agrid^3) the fluid's share for the "espresso"
+    scheme and 0 for "consistent". The rule is the one the run checks
+    (``LBCoupling`` in the core); a necessary condition only, see
+    ``doc/coupling.md``. Returns inf if no mass is enough."""
+    from . import _cellflow
+    args = [_positive("stable_node_mass", name, value) for name, value in
+            (("friction", friction), ("time_step", time_step), ("density", density),
+             ("agrid", agrid), ("limit", limit))]
+    if scheme not in ("espresso", "consistent"):
+        raise ParameterError(f"stable_node_mass: 'scheme' must be 'espresso' or 'consistent' "
+                             f"(got {scheme!r})")
+    xi, dt, rho, a, lim = args
+    return _cellflow.coupling_min_stable_mass(xi, dt, rho * a ** 3, scheme, lim)

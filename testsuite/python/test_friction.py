@@ -116,3 +116,28 @@ def test_setup_rejects_bad_input():
     setup = calibration.FrictionSetup(**SMALL)
     with pytest.raises(ValueError, match="'bracket' must be"):
         calibration.calibrate_friction(setup, bracket=(2.0, 1.0))
+
+
+def test_stable_node_mass_is_the_limit_that_the_run_checks():
+    # friction.stable_node_mass(limit=2) is where the run's own check starts
+    # refusing: 1% heavier runs, 1% lighter raises StabilityError.
+    import cellflow
+    xi, dt, rho = 6.0, 0.1, 1.025
+    m = friction.stable_node_mass(xi, dt, rho, 1.0)
+    assert m == pytest.approx(1 / (2 / (xi * dt) - 8 / 27 / rho), rel=1e-14)
+    assert friction.stable_node_mass(xi, dt, rho, 1.0, scheme="consistent") == \
+        pytest.approx(xi * dt / 2, rel=1e-14)
+    assert friction.stable_node_mass(100.0, dt, 0.01, 1.0) == float("inf")
+    for factor, ok in ((1.01, True), (0.99, False)):
+        s = cellflow.System(box_l=[6.0] * 3, time_step=dt)
+        lbf = cellflow.lb.LBFluid(agrid=1.0, tau=dt, density=rho, kinematic_viscosity=1.5)
+        s.lb = lbf
+        s.part.add(pos=[3.0, 3.0, 3.0], mass=factor * m)
+        s.thermostat.set_lb(LB_fluid=lbf, gamma=xi)
+        if ok:
+            s.integrator.run(1)
+        else:
+            with pytest.raises(cellflow.StabilityError):
+                s.integrator.run(1)
+    with pytest.raises(ValueError, match="scheme"):
+        friction.stable_node_mass(xi, dt, rho, 1.0, scheme="implicit")
