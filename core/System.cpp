@@ -159,12 +159,19 @@ void System::force_calc(long long step, bool spread_to_fluid) {
   }
   p.force = p.ext_force;
   // Each cell writes the forces of its own nodes only.
-  int const cells = n_cells();
-#pragma omp parallel for schedule(dynamic) if (cells > 1)
-  for (int id = 0; id < cells; ++id) {
+  auto const membrane = [&](int id) {
     auto const view = cell_view(id);
     for (auto const &ia : m_cells[id].type->interactions())
       bonded::add_forces(ia, view);
+  };
+  int const cells = n_cells();
+  if (cells > 1 && omp_get_max_threads() > 1) {
+#pragma omp parallel for schedule(dynamic)
+    for (int id = 0; id < cells; ++id)
+      membrane(id);
+  } else {
+    for (int id = 0; id < cells; ++id)
+      membrane(id);
   }
   m_nonbonded.add_forces(p, m_box_l);
   if (m_langevin)

@@ -99,8 +99,7 @@ void LBCoupling::add_forces(Particles &p, lb::LBFluid &fluid, double dt, bool sp
   double const weight = dt / fluid.params().tau; // share of one LB step
   int const n = static_cast<int>(m_coupled.size());
   m_reaction.resize(m_coupled.size());
-#pragma omp parallel for schedule(static) if (n > parallel_items)
-  for (int k = 0; k < n; ++k) {
+  parallel_for(n, [&](int k) {
     int const i = m_coupled[k];
     double const xi = gamma[p.type[i]];
     Vector3d f = xi * (m_u[k] - p.vel[i]);
@@ -108,7 +107,7 @@ void LBCoupling::add_forces(Particles &p, lb::LBFluid &fluid, double dt, bool sp
       f /= 1. + 0.5 * xi * dt * m_self[k];
     p.force[i] += f;
     m_reaction[k] = -weight * f;
-  }
+  });
   if (spread)
     fluid.spread_forces(m_pos, m_reaction);
 }

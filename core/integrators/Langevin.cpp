@@ -50,9 +50,7 @@ void Langevin::check_stability(Particles const &p, double dt) const {
 
 void Langevin::add_forces(Particles &p, long long step, double dt) const {
   double const noise = std::sqrt(2. * gamma * kT / dt);
-  int const n = p.size();
-#pragma omp parallel for schedule(static) if (n > parallel_items)
-  for (int i = 0; i < n; ++i)
+  parallel_for(p.size(), [&](int i) {
     for (int d = 0; d < 3; ++d) {
       if (p.fixed(i, d))
         continue;
@@ -60,6 +58,7 @@ void Langevin::add_forces(Particles &p, long long step, double dt) const {
       if (noise > 0.)
         p.force[i][d] += noise * gaussian(step, i, d);
     }
+  });
 }
 
 } // namespace cellflow

@@ -125,9 +125,11 @@ template <bool ForceField> void LBFluid::stream_collide() {
   constexpr double w0 = 1. / 3., w1 = 1. / 18., w2 = 1. / 36.;
   int unstable = 0;
 
-#pragma omp parallel for collapse(2) schedule(static) reduction(| : unstable)
-  for (int z = 1; z <= nz; ++z) {
-    for (std::ptrdiff_t chunk = 0; chunk < chunks; ++chunk) {
+  // one work item: a contiguous run of one z plane; returns 1 if a node broke the limits
+  auto const update = [&](std::ptrdiff_t item) -> int {
+    {
+      int const z = 1 + static_cast<int>(item / chunks);
+      std::ptrdiff_t const chunk = item % chunks;
       std::ptrdiff_t const begin = m_block.index(0, 1, z) + chunk * chunk_nodes;
       std::ptrdiff_t const len = std::min(chunk_nodes, plane_len - chunk * chunk_nodes);
       double *__restrict fx = force + begin;
@@ -258,8 +260,17 @@ template <bool ForceField> void LBFluid::stream_collide() {
         d17[x] = mask * (e17 + o17);
         d18[x] = mask * (e17 - o17);
       }
-      unstable |= static_cast<int>(!(u2_max <= vmax2) || !std::isfinite(rho_sum));
+      return static_cast<int>(!(u2_max <= vmax2) || !std::isfinite(rho_sum));
     }
+  };
+  std::ptrdiff_t const items = nz * chunks;
+  if (omp_get_max_threads() > 1) {
+#pragma omp parallel for schedule(static) reduction(| : unstable)
+    for (std::ptrdiff_t item = 0; item < items; ++item)
+      unstable |= update(item);
+  } else { // no OpenMP region: a one-thread region costs a microsecond
+    for (std::ptrdiff_t item = 0; item < items; ++item)
+      unstable |= update(item);
   }
   m_current = 1 - m_current;
   if (unstable)
@@ -595,8 +606,7 @@ void LBFluid::build_stencils(std::vector<Vector3d> const &pos) {
   std::int32_t *index = m_new_index.data();
   double *weight = st.weight.data();
   double *total_out = m_stencil_total.data();
-#pragma omp parallel for simd schedule(static) if (n > parallel_items)
-  for (int p = 0; p < n; ++p) {
+  parallel_for_simd(n, [=](int p) {
     double const s0 = pos[p][0] * inv_agrid - 0.5, s1 = pos[p][1] * inv_agrid - 0.5,
                  s2 = pos[p][2] * inv_agrid - 0.5;
     double const f0 = std::floor(s0), f1 = std::floor(s1), f2 = std::floor(s2);
@@ -625,7 +635,7 @@ void LBFluid::build_stencils(std::vector<Vector3d> const &pos) {
     for (int k = 0; k < 8; ++k)
       weight[8 * p + k] *= inv_total;
     total_out[p] = total;
-  }
+  });
   int const solid = first_index(n, [&](int p) { return !(m_stencil_total[p] > 1e-12); });
   if (solid < n) {
     std::ostringstream msg;
@@ -657,7 +667,7 @@ void LBFluid::number_stencil_nodes() {
   std::int32_t const *index = st.index.data();
   double const *mask = m_mask.data();
   int *node_slot = m_node_slot.data();
-  int const threads = entries > 8 * parallel_items ? omp_get_max_threads() : 1;
+  int const threads = run_parallel(entries / 8) ? omp_get_max_threads() : 1;
   constexpr int touched = -2;
   std::int32_t lo = std::numeric_limits<std::int32_t>::max(), hi = -1;
 #pragma omp parallel for schedule(static) reduction(min                                            \
@@ -755,19 +765,17 @@ void LBFluid::interpolate_velocities(std::vector<Vector3d> const &pos, bool half
   m_slot_u[slots].setZero();
   Vector3d const half_ext = half_force ? Vector3d(0.5 * m_ext_force_lu) : Vector3d::Zero();
   double const to_lu = m_params.velocity_to_lu();
-#pragma omp parallel for schedule(static) if (slots > parallel_items)
-  for (int s = 0; s < slots; ++s) {
+  parallel_for(slots, [&](int s) {
     auto const [rho, j] = moments(st.node[s]);
     double const inv_rho = 1. / rho;
     m_slot_inv_rho[s] = inv_rho;
     m_slot_u[s] = (j + half_ext) * (inv_rho / to_lu);
-  }
+  });
   int const n = static_cast<int>(pos.size());
   u.resize(pos.size());
   if (self_coefficient)
     self_coefficient->resize(pos.size());
-#pragma omp parallel for schedule(static) if (n > parallel_items)
-  for (int p = 0; p < n; ++p) {
+  parallel_for(n, [&](int p) {
     Vector3d v = Vector3d::Zero();
     double self = 0.;
     for (int k = 8 * p; k < 8 * p + 8; ++k) {
@@ -778,7 +786,7 @@ void LBFluid::interpolate_velocities(std::vector<Vector3d> const &pos, bool half
     u[p] = v;
     if (self_coefficient) // rho_lu = rho a^3, the fluid mass of a node's cell
       (*self_coefficient)[p] = self;
-  }
+  });
 }
 
 void LBFluid::spread_forces(std::vector<Vector3d> const &pos, std::vector<Vector3d> const &forces) {
@@ -791,15 +799,12 @@ void LBFluid::spread_forces(std::vector<Vector3d> const &pos, std::vector<Vector
   double const to_lu = m_params.force_density_to_lu();
   int const n = static_cast<int>(pos.size());
   m_particle_f_lu.resize(pos.size());
-#pragma omp parallel for schedule(static) if (n > parallel_items)
-  for (int p = 0; p < n; ++p)
-    m_particle_f_lu[p] = forces[p] / (a * a * a) * to_lu;
+  parallel_for(n, [&](int p) { m_particle_f_lu[p] = forces[p] / (a * a * a) * to_lu; });
   int const slots = static_cast<int>(st.node.size());
   std::ptrdiff_t const stride = m_block.size;
   // One node per iteration, its contributions in particle order: no race, and
   // the same sums whatever the number of threads.
-#pragma omp parallel for schedule(static) if (slots > parallel_items)
-  for (int s = 0; s < slots; ++s) {
+  parallel_for(slots, [&](int s) {
     std::ptrdiff_t const idx = st.node[s];
     Vector3d sum(m_force[idx], m_force[stride + idx], m_force[2 * stride + idx]);
     for (int e = st.first[s]; e < st.first[s + 1]; ++e) {
@@ -809,7 +814,7 @@ void LBFluid::spread_forces(std::vector<Vector3d> const &pos, std::vector<Vector
     m_force[idx] = sum[0];
     m_force[stride + idx] = sum[1];
     m_force[2 * stride + idx] = sum[2];
-  }
+  });
   m_force_active = true;
 }
 

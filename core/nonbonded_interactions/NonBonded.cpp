@@ -211,9 +211,9 @@ void NonBondedInteractions::build_pair_list(Particles const &p, Vector3d const &
   // Partners in index order: the force sums then do not depend on where the
   // particles were when the list was built (a restarted run adds the same
   // numbers in the same order as an uninterrupted one).
-#pragma omp parallel for schedule(static) if (n > parallel_items)
-  for (int i = 0; i < n; ++i)
+  parallel_for(n, [&](int i) {
     std::sort(m_partners.begin() + m_first[i], m_partners.begin() + m_first[i + 1]);
+  });
   m_built_at = p.pos;
   m_pairs_valid = true;
   ++m_builds;

@@ -8,6 +8,8 @@
 /// first_index() and report it afterwards.
 #pragma once
 
+#include <omp.h>
+
 #include <algorithm>
 
 namespace cellflow {
@@ -17,13 +19,51 @@ namespace cellflow {
 /// over one 400-node cell (measured with the shear-cell benchmark).
 constexpr int parallel_items = 2048;
 
+/// Whether a loop over @p n items is worth an OpenMP region. Short loops, and
+/// every loop of a one-thread run, stay outside: even a region of one thread
+/// costs about a microsecond.
+inline bool run_parallel(long long n) {
+  return n > parallel_items && omp_get_max_threads() > 1;
+}
+
+/// Calls f(i) for every i in [0, n), shared among the threads if run_parallel(n).
+template <typename F> void parallel_for(int n, F &&f) {
+  if (run_parallel(n)) {
+#pragma omp parallel for schedule(static)
+    for (int i = 0; i < n; ++i)
+      f(i);
+  } else {
+    for (int i = 0; i < n; ++i)
+      f(i);
+  }
+}
+
+/// parallel_for() for a body that vectorises (`omp simd` on the loop).
+template <typename F> void parallel_for_simd(int n, F &&f) {
+  if (run_parallel(n)) {
+#pragma omp parallel for simd schedule(static)
+    for (int i = 0; i < n; ++i)
+      f(i);
+  } else {
+#pragma omp simd
+    for (int i = 0; i < n; ++i)
+      f(i);
+  }
+}
+
 /// The smallest i in [0, n) for which @p pred(i) holds, or n if none does.
-template <typename Pred> int first_index(int n, Pred pred) {
+template <typename Pred> int first_index(int n, Pred &&pred) {
   int first = n;
-#pragma omp parallel for schedule(static) reduction(min : first) if (n > parallel_items)
-  for (int i = 0; i < n; ++i)
-    if (pred(i))
-      first = std::min(first, i);
+  if (run_parallel(n)) {
+#pragma omp parallel for schedule(static) reduction(min : first)
+    for (int i = 0; i < n; ++i)
+      if (pred(i))
+        first = std::min(first, i);
+  } else {
+    for (int i = 0; i < n; ++i) // every pred(i) runs: it may do work on the side
+      if (pred(i))
+        first = std::min(first, i);
+  }
   return first;
 }
 
