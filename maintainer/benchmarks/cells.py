@@ -23,9 +23,10 @@ OpenMP runtime starts).
 import argparse
 import json
 import os
-import subprocess
 import sys
 import time
+
+import fresh_process
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
@@ -111,10 +112,7 @@ def measure(config):
 
 
 def run(config, threads):
-    env = dict(os.environ, OMP_NUM_THREADS=str(threads), OMP_PROC_BIND="close")
-    out = subprocess.run([sys.executable, __file__, "--worker", json.dumps(config)], env=env,
-                         check=True, capture_output=True, text=True)
-    return json.loads(out.stdout)["step"]
+    return fresh_process.run(__file__, config, threads)["step"]
 
 
 def row(label, config, threads, fluid_cache):
@@ -136,8 +134,7 @@ def main():
     parser.add_argument("--only", default="shear,sphere,suspension,scaling")
     parser.add_argument("--worker", help=argparse.SUPPRESS)
     args = parser.parse_args()
-    if args.worker:
-        print(json.dumps(measure(json.loads(args.worker))))
+    if fresh_process.serve(args.worker, measure):
         return
     scale = 0.25 if args.quick else 1.0
     repeats = 2 if args.quick else 3

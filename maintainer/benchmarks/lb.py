@@ -15,10 +15,8 @@ when the OpenMP runtime starts.
 """
 
 import argparse
-import json
-import os
-import subprocess
-import sys
+
+import fresh_process
 
 BYTES_PER_UPDATE = 2 * 19 * 8
 
@@ -47,10 +45,7 @@ def measure(config):
 
 
 def run(config, threads):
-    env = dict(os.environ, OMP_NUM_THREADS=str(threads), OMP_PROC_BIND="close")
-    out = subprocess.run([sys.executable, __file__, "--worker", json.dumps(config)],
-                         env=env, check=True, capture_output=True, text=True)
-    return json.loads(out.stdout)
+    return fresh_process.run(__file__, config, threads)
 
 
 def main():
@@ -58,8 +53,7 @@ def main():
     parser.add_argument("--quick", action="store_true", help="fewer updates (noisier)")
     parser.add_argument("--worker", help=argparse.SUPPRESS)
     args = parser.parse_args()
-    if args.worker:
-        print(json.dumps(measure(json.loads(args.worker))))
+    if fresh_process.serve(args.worker, measure):
         return
     updates = 2e7 if args.quick else 1e8
     repeats = 2 if args.quick else 3
