@@ -143,16 +143,18 @@ void bind_lb(py::module_ &m) {
              auto const st = f.raw_state();
              return py::make_tuple(
                  py::array_t<double>(st.populations.size(), st.populations.data()),
-                 py::array_t<double>(st.force.size(), st.force.data()), st.force_active, st.steps);
+                 py::array_t<double>(st.force.size(), st.force.data()), st.force_active,
+                 st.reversed, st.steps);
            })
       .def("set_raw_state",
            [](lb::LBFluid &f, py::array_t<double, py::array::c_style | py::array::forcecast> pop,
               py::array_t<double, py::array::c_style | py::array::forcecast> force, bool active,
-              long long steps) {
+              bool reversed, long long steps) {
              lb::LBFluid::RawState st;
              st.populations.assign(pop.data(), pop.data() + pop.size());
              st.force.assign(force.data(), force.data() + force.size());
              st.force_active = active;
+             st.reversed = reversed;
              st.steps = steps;
              f.set_raw_state(st);
            })

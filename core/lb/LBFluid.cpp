@@ -62,20 +62,20 @@ LBFluid::LBFluid(LBParameters const &params, Vector3d const &box_l) : m_params(p
   require(stride < std::numeric_limits<std::int32_t>::max(), "LBFluid", "box_l",
           "at most 2^31 lattice nodes per block (coupling stencils use 32-bit indices)", stride);
   m_block.size = stride;
-  for (auto &p : m_pop)
-    p.assign(static_cast<std::size_t>(Q * stride), 0.);
-  m_force.assign(static_cast<std::size_t>(3 * stride), 0.);
+  m_pop.assign(static_cast<std::size_t>(Q * stride), 0.);
   m_mask.assign(static_cast<std::size_t>(stride), 0.); // ghosts count as solid in the kernel
   m_boundary.assign(static_cast<std::size_t>(stride), -1);
-  m_node_slot.assign(static_cast<std::size_t>(stride), -1);
   m_gamma_shear = params.gamma_shear();
   m_gamma_bulk = params.gamma_bulk();
   m_rho0_lu = params.density_lu();
   set_ext_force_density(params.ext_force_density);
-  // Start at rest: the physical momentum j + F/2 is zero when j = -F/2.
+  // Start at rest: the physical momentum j + F/2 is zero when j = -F/2. The
+  // start is a reversed state (see m_reversed): n_i of every node in the slot
+  // opp(i) of its upstream neighbour, i.e. everywhere in array opp(i).
   Populations const start = equilibrium(m_rho0_lu, -0.5 * m_ext_force_lu);
   for (int i = 0; i < Q; ++i)
-    std::fill_n(m_pop[m_current].data() + i * stride, stride, start[i] - w[i] * m_rho0_lu);
+    std::fill_n(m_pop.data() + opposite[i] * stride, stride, start[i] - w[i] * m_rho0_lu);
+  m_reversed = true;
   rebuild_boundaries(); // marks the interior nodes as fluid
 }
 
@@ -107,9 +107,20 @@ constexpr std::ptrdiff_t chunk_nodes = 1024;
 } // namespace
 
 template <bool ForceField> void LBFluid::stream_collide() {
-  double const *__restrict src = pop(m_current);
-  double *__restrict dst = pop(1 - m_current);
+  // In place (AA pattern): from a reversed state each node pulls n_i from the
+  // slot opp(i) of its upstream neighbour and pushes its post-collision f_i
+  // to slot i of its downstream one; from a natural state it reads slot i and
+  // writes slot opp(i) of its own. Either way a node reads and writes the
+  // same 19 slots, which no other node touches.
+  std::array<double const *, Q> in;
+  std::array<double *, Q> out;
   std::ptrdiff_t const stride = m_block.size;
+  for (int i = 0; i < Q; ++i) {
+    double *const array_i = m_pop.data() + i * stride;
+    double *const array_opp = m_pop.data() + opposite[i] * stride;
+    in[i] = m_reversed ? array_opp - m_shift[i] : array_i;
+    out[i] = m_reversed ? array_i + m_shift[i] : array_opp;
+  }
   int const ny = m_block.n[1], nz = m_block.n[2];
   // The interior rows of one z plane, ghost x nodes included, are contiguous;
   // the ghost nodes are computed as solid (written 0) and refreshed by the halo.
@@ -136,44 +147,44 @@ template <bool ForceField> void LBFluid::stream_collide() {
       double *__restrict fy = force + stride + begin;
       double *__restrict fz = force + 2 * stride + begin;
       double const *__restrict fl = fluid + begin;
-      double const *__restrict r0 = src + 0 * stride + begin - m_shift[0];
-      double const *__restrict r1 = src + 1 * stride + begin - m_shift[1];
-      double const *__restrict r2 = src + 2 * stride + begin - m_shift[2];
-      double const *__restrict r3 = src + 3 * stride + begin - m_shift[3];
-      double const *__restrict r4 = src + 4 * stride + begin - m_shift[4];
-      double const *__restrict r5 = src + 5 * stride + begin - m_shift[5];
-      double const *__restrict r6 = src + 6 * stride + begin - m_shift[6];
-      double const *__restrict r7 = src + 7 * stride + begin - m_shift[7];
-      double const *__restrict r8 = src + 8 * stride + begin - m_shift[8];
-      double const *__restrict r9 = src + 9 * stride + begin - m_shift[9];
-      double const *__restrict r10 = src + 10 * stride + begin - m_shift[10];
-      double const *__restrict r11 = src + 11 * stride + begin - m_shift[11];
-      double const *__restrict r12 = src + 12 * stride + begin - m_shift[12];
-      double const *__restrict r13 = src + 13 * stride + begin - m_shift[13];
-      double const *__restrict r14 = src + 14 * stride + begin - m_shift[14];
-      double const *__restrict r15 = src + 15 * stride + begin - m_shift[15];
-      double const *__restrict r16 = src + 16 * stride + begin - m_shift[16];
-      double const *__restrict r17 = src + 17 * stride + begin - m_shift[17];
-      double const *__restrict r18 = src + 18 * stride + begin - m_shift[18];
-      double *__restrict d0 = dst + 0 * stride + begin;
-      double *__restrict d1 = dst + 1 * stride + begin;
-      double *__restrict d2 = dst + 2 * stride + begin;
-      double *__restrict d3 = dst + 3 * stride + begin;
-      double *__restrict d4 = dst + 4 * stride + begin;
-      double *__restrict d5 = dst + 5 * stride + begin;
-      double *__restrict d6 = dst + 6 * stride + begin;
-      double *__restrict d7 = dst + 7 * stride + begin;
-      double *__restrict d8 = dst + 8 * stride + begin;
-      double *__restrict d9 = dst + 9 * stride + begin;
-      double *__restrict d10 = dst + 10 * stride + begin;
-      double *__restrict d11 = dst + 11 * stride + begin;
-      double *__restrict d12 = dst + 12 * stride + begin;
-      double *__restrict d13 = dst + 13 * stride + begin;
-      double *__restrict d14 = dst + 14 * stride + begin;
-      double *__restrict d15 = dst + 15 * stride + begin;
-      double *__restrict d16 = dst + 16 * stride + begin;
-      double *__restrict d17 = dst + 17 * stride + begin;
-      double *__restrict d18 = dst + 18 * stride + begin;
+      double const *r0 = in[0] + begin;
+      double const *r1 = in[1] + begin;
+      double const *r2 = in[2] + begin;
+      double const *r3 = in[3] + begin;
+      double const *r4 = in[4] + begin;
+      double const *r5 = in[5] + begin;
+      double const *r6 = in[6] + begin;
+      double const *r7 = in[7] + begin;
+      double const *r8 = in[8] + begin;
+      double const *r9 = in[9] + begin;
+      double const *r10 = in[10] + begin;
+      double const *r11 = in[11] + begin;
+      double const *r12 = in[12] + begin;
+      double const *r13 = in[13] + begin;
+      double const *r14 = in[14] + begin;
+      double const *r15 = in[15] + begin;
+      double const *r16 = in[16] + begin;
+      double const *r17 = in[17] + begin;
+      double const *r18 = in[18] + begin;
+      double *d0 = out[0] + begin;
+      double *d1 = out[1] + begin;
+      double *d2 = out[2] + begin;
+      double *d3 = out[3] + begin;
+      double *d4 = out[4] + begin;
+      double *d5 = out[5] + begin;
+      double *d6 = out[6] + begin;
+      double *d7 = out[7] + begin;
+      double *d8 = out[8] + begin;
+      double *d9 = out[9] + begin;
+      double *d10 = out[10] + begin;
+      double *d11 = out[11] + begin;
+      double *d12 = out[12] + begin;
+      double *d13 = out[13] + begin;
+      double *d14 = out[14] + begin;
+      double *d15 = out[15] + begin;
+      double *d16 = out[16] + begin;
+      double *d17 = out[17] + begin;
+      double *d18 = out[18] + begin;
       double u2_max = 0., rho_sum = 0.;
 #pragma omp simd reduction(max : u2_max) reduction(+ : rho_sum)
       for (std::ptrdiff_t x = 0; x < len; ++x) {
@@ -272,7 +283,10 @@ template <bool ForceField> void LBFluid::stream_collide() {
     for (std::ptrdiff_t item = 0; item < items; ++item)
       unstable |= update(item);
   }
-  m_current = 1 - m_current;
+  m_reversed = !m_reversed;
+  m_force_active = false;
+  refresh_derived_slots(true);
+  ++m_steps;
   if (unstable)
     check_stability();
 }
@@ -282,10 +296,6 @@ void LBFluid::step() {
     stream_collide<true>();
   else
     stream_collide<false>();
-  m_force_active = false;
-  halo_exchange(pop(m_current));
-  apply_boundary_links();
-  ++m_steps;
 }
 
 void LBFluid::run(long long n) {
@@ -304,19 +314,11 @@ void LBFluid::check_stability() const {
         std::ptrdiff_t const idx = local_index(node);
         if (!is_fluid(idx))
           continue;
-        // the values written by this step are the post-collision ones; their
-        // moments give the density and the velocity after the step
-        double rho = m_rho0_lu;
-        Vector3d j = Vector3d::Zero();
-        for (int i = 0; i < Q; ++i) {
-          double const v = m_pop[m_current][i * m_block.size + idx];
-          rho += v;
-          j += v * Vector3d(c[i][0], c[i][1], c[i][2]);
-        }
+        auto const [rho, j] = moments(idx); // the state after the step
         double const u = j.norm() / rho;
         if (!(u <= m_params.max_lattice_velocity && rho > 0.)) {
           std::ostringstream msg;
-          msg << "LBFluid: the fluid became unstable at LB step " << m_steps + 1 << ", node ("
+          msg << "LBFluid: the fluid became unstable at LB step " << m_steps << ", node ("
               << node[0] << ", " << node[1] << ", " << node[2] << "): density " << rho
               << " (lattice units), speed " << u
               << " lattice units (limit max_lattice_velocity = " << m_params.max_lattice_velocity
@@ -324,44 +326,85 @@ void LBFluid::check_stability() const {
           throw SimulationError(msg.str());
         }
       }
-  throw SimulationError("LBFluid: the fluid became unstable at LB step " +
-                        std::to_string(m_steps + 1));
+  throw SimulationError("LBFluid: the fluid became unstable at LB step " + std::to_string(m_steps));
 }
 
 // ---------------------------------------------------------------------------
-// Halo exchange and boundaries
+// Ghost layer and boundaries
 // ---------------------------------------------------------------------------
 
-void LBFluid::halo_exchange(double *p) {
-  // Periodic images into the ghost layer, axis by axis; later axes copy whole
-  // padded rows so that edges and corners are filled as well. Only the
-  // directions that an interior node pulls from a ghost are copied.
+void LBFluid::fill_ghosts() {
+  // A reversed state: a node near the block edge finds n_i in slot opp(i) of
+  // its upstream neighbour, which may be a ghost: copy the periodic images
+  // into the ghost layer, axis by axis; later axes copy whole padded rows so
+  // that edges and corners are filled as well. Array k is read from ghosts on
+  // the +c_k side only.
+  LatticeBlock const &b = m_block;
+  int const px = b.padded[0], py = b.padded[1];
+  Vector3i const &n = b.n;
+  for (int k = 1; k < Q; ++k) {
+    double *pk = m_pop.data() + k * b.size;
+    if (c[k][0] != 0) {
+      int const ghost = c[k][0] > 0 ? n[0] + 1 : 0;
+      int const image = c[k][0] > 0 ? 1 : n[0];
+      for (int z = 1; z <= n[2]; ++z)
+        for (int y = 1; y <= n[1]; ++y)
+          pk[b.index(ghost, y, z)] = pk[b.index(image, y, z)];
+    }
+    if (c[k][1] != 0) {
+      int const ghost = c[k][1] > 0 ? n[1] + 1 : 0;
+      int const image = c[k][1] > 0 ? 1 : n[1];
+      for (int z = 1; z <= n[2]; ++z)
+        std::copy_n(pk + b.index(0, image, z), px, pk + b.index(0, ghost, z));
+    }
+    if (c[k][2] != 0) {
+      int const ghost = c[k][2] > 0 ? n[2] + 1 : 0;
+      int const image = c[k][2] > 0 ? 1 : n[2];
+      std::copy_n(pk + b.index(0, 0, image), static_cast<std::ptrdiff_t>(px) * py,
+                  pk + b.index(0, 0, ghost));
+    }
+  }
+}
+
+void LBFluid::fold_ghosts() {
+  // After a step from a reversed state, f_i of a node at the block edge went
+  // to slot i of a ghost node on the +c_i side: move it to the periodic image,
+  // in the reverse order of fill_ghosts() (z planes, then y rows, then x), so
+  // that values in edge and corner ghosts reach the interior in two or three
+  // moves.
   LatticeBlock const &b = m_block;
   int const px = b.padded[0], py = b.padded[1];
   Vector3i const &n = b.n;
   for (int i = 1; i < Q; ++i) {
-    double *pi = p + i * b.size;
-    if (c[i][0] != 0) {
-      // ghost x = 0 is pulled along c_x = +1 and holds x = n; ghost n+1 the other way
-      int const ghost = c[i][0] > 0 ? 0 : n[0] + 1;
-      int const image = c[i][0] > 0 ? n[0] : 1;
-      for (int z = 1; z <= n[2]; ++z)
-        for (int y = 1; y <= n[1]; ++y)
-          pi[b.index(ghost, y, z)] = pi[b.index(image, y, z)];
+    double *pi = m_pop.data() + i * b.size;
+    if (c[i][2] != 0) {
+      int const ghost = c[i][2] > 0 ? n[2] + 1 : 0;
+      int const image = c[i][2] > 0 ? 1 : n[2];
+      std::copy_n(pi + b.index(0, 0, ghost), static_cast<std::ptrdiff_t>(px) * py,
+                  pi + b.index(0, 0, image));
     }
     if (c[i][1] != 0) {
-      int const ghost = c[i][1] > 0 ? 0 : n[1] + 1;
-      int const image = c[i][1] > 0 ? n[1] : 1;
+      int const ghost = c[i][1] > 0 ? n[1] + 1 : 0;
+      int const image = c[i][1] > 0 ? 1 : n[1];
       for (int z = 1; z <= n[2]; ++z)
-        std::copy_n(pi + b.index(0, image, z), px, pi + b.index(0, ghost, z));
+        std::copy_n(pi + b.index(0, ghost, z), px, pi + b.index(0, image, z));
     }
-    if (c[i][2] != 0) {
-      int const ghost = c[i][2] > 0 ? 0 : n[2] + 1;
-      int const image = c[i][2] > 0 ? n[2] : 1;
-      std::copy_n(pi + b.index(0, 0, image), static_cast<std::ptrdiff_t>(px) * py,
-                  pi + b.index(0, 0, ghost));
+    if (c[i][0] != 0) {
+      int const ghost = c[i][0] > 0 ? n[0] + 1 : 0;
+      int const image = c[i][0] > 0 ? 1 : n[0];
+      for (int z = 1; z <= n[2]; ++z)
+        for (int y = 1; y <= n[1]; ++y)
+          pi[b.index(image, y, z)] = pi[b.index(ghost, y, z)];
     }
   }
+}
+
+void LBFluid::refresh_derived_slots(bool after_step) {
+  if (m_reversed)
+    fill_ghosts();
+  else if (after_step)
+    fold_ghosts(); // a natural state reads no ghosts; the fold only follows a step
+  apply_boundary_links();
 }
 
 void LBFluid::apply_boundary_links() {
@@ -369,15 +412,25 @@ void LBFluid::apply_boundary_links() {
     return;
   for (auto &bnd : m_boundaries)
     bnd.force.setZero();
-  double *p = pop(m_current);
+  double *p = m_pop.data();
   std::ptrdiff_t const stride = m_block.size;
   auto &momentum = m_link_momentum;
   momentum.assign(m_boundaries.size(), Vector3d::Zero()); // no allocation after the first step
   for (auto const &link : m_links) {
+    // The fluid node pulls n_i across the wall: it gets back its own outgoing
+    // f_ib (ib = opp(i)) plus the moving-wall term. Both live in slot i of the
+    // node and slot ib of the solid (or ghost) source: in a reversed state f_ib
+    // sits in the node's slot and n_i is read from the source's; after a step
+    // from a reversed state f_ib was pushed to the source's slot and n_i is
+    // read from the node's.
     int const i = link.dir, ib = opposite[i];
-    double const outgoing = p[ib * stride + link.fluid];
+    std::ptrdiff_t const node_slot = i * stride + link.fluid;
+    std::ptrdiff_t const source_slot = ib * stride + link.source;
+    std::ptrdiff_t const from = m_reversed ? node_slot : source_slot;
+    std::ptrdiff_t const to = m_reversed ? source_slot : node_slot;
+    double const outgoing = p[from];
     double const reflected = outgoing + link.wall_term;
-    p[i * stride + link.source] = reflected;
+    p[to] = reflected;
     // momentum handed to the wall: c_ib (n_ib + n_i) with full populations
     double const full = outgoing + reflected + 2. * w[i] * m_rho0_lu;
     momentum[link.boundary] -= full * Vector3d(c[i][0], c[i][1], c[i][2]);
@@ -429,12 +482,15 @@ void LBFluid::rebuild_boundaries() {
             break;
           }
       }
-  // a solid node is at rest: zero deviation in both buffers
-  for (auto &buffer : m_pop)
+  // A solid node is at rest: in a reversed state its slots hold what it sends,
+  // zero deviation. (In a natural state its slots hold what it receives; the
+  // next step sends the kernel's zeros, and the slots it received from its
+  // fluid neighbours are the outgoing values their new bounce-back links need.)
+  if (m_reversed)
     for (std::ptrdiff_t idx = 0; idx < m_block.size; ++idx)
       if (m_boundary[idx] >= 0)
         for (int i = 0; i < Q; ++i)
-          buffer[i * m_block.size + idx] = 0.;
+          m_pop[i * m_block.size + idx] = 0.;
   m_links.clear();
   double const to_lu = m_params.velocity_to_lu();
   for (int z = 0; z < n[2]; ++z)
@@ -455,19 +511,21 @@ void LBFluid::rebuild_boundaries() {
           m_links.push_back({idx - m_shift[i], idx, i, b, 6. * w[i] * m_rho0_lu * cu});
         }
       }
-  halo_exchange(pop(m_current));
-  apply_boundary_links();
+  refresh_derived_slots(false);
 }
 
 // ---------------------------------------------------------------------------
 // Node access
 // ---------------------------------------------------------------------------
 
+std::ptrdiff_t LBFluid::slot(int i, std::ptrdiff_t idx) const {
+  return m_reversed ? opposite[i] * m_block.size + idx - m_shift[i] : i * m_block.size + idx;
+}
+
 Populations LBFluid::gather(std::ptrdiff_t idx) const {
   Populations n{};
-  double const *p = pop(m_current);
   for (int i = 0; i < Q; ++i)
-    n[i] = p[i * m_block.size + idx - m_shift[i]];
+    n[i] = m_pop[slot(i, idx)];
   return n;
 }
 
@@ -499,13 +557,9 @@ Vector3d LBFluid::node_velocity(Vector3i const &node) const {
 }
 
 std::pair<double, Vector3d> LBFluid::moments(std::ptrdiff_t idx) const {
-  // the populations this node pulls in the next step; the sums skip the zero
-  // components of c_i but keep the order of i (the same rounding as sum n_i c_i)
-  double const *p = pop(m_current);
-  std::ptrdiff_t const stride = m_block.size;
-  double n[Q];
-  for (int i = 0; i < Q; ++i)
-    n[i] = p[i * stride + idx - m_shift[i]];
+  // the populations this node collides in the next step; the sums skip the
+  // zero components of c_i but keep the order of i (the rounding of sum n_i c_i)
+  Populations const n = gather(idx);
   double rho = m_rho0_lu;
   for (int i = 0; i < Q; ++i)
     rho += n[i];
@@ -533,18 +587,18 @@ void LBFluid::set_node_populations(Vector3i const &node, Populations const &pop_
   require(rho > 0., "LBFluid", "population", "a set with positive sum (density)", rho);
   std::ptrdiff_t const idx = local_index(node);
   require(is_fluid(idx), "LBFluid", "node", "a fluid node (not a boundary node)", node.transpose());
-  double *p = pop(m_current);
   for (int i = 0; i < Q; ++i) {
-    // the value pulled by this node along c_i lives at its upstream neighbour;
-    // write the interior image so that the halo exchange propagates it
     Vector3i const from = node - Vector3i(c[i][0], c[i][1], c[i][2]);
     std::ptrdiff_t const from_idx = local_index(from);
     if (!is_fluid(from_idx))
       continue; // a bounce-back link: set by the boundary, not free
-    p[i * m_block.size + from_idx] = pop_in[i] * a3 - w[i] * m_rho0_lu;
+    // reversed state: n_i lives in slot opp(i) of the upstream neighbour
+    // (written at its interior image; fill_ghosts() copies it to the ghost)
+    std::ptrdiff_t const at =
+        m_reversed ? opposite[i] * m_block.size + from_idx : i * m_block.size + idx;
+    m_pop[at] = pop_in[i] * a3 - w[i] * m_rho0_lu;
   }
-  halo_exchange(p);
-  apply_boundary_links();
+  refresh_derived_slots(false);
 }
 
 void LBFluid::set_node_density_velocity(Vector3i const &node, double rho, Vector3d const &u) {
@@ -575,9 +629,15 @@ int LBFluid::node_boundary(Vector3i const &node) const {
   return m_boundary[local_index(node)];
 }
 
+void LBFluid::allocate_force_field() {
+  if (m_force.empty())
+    m_force.assign(3 * static_cast<std::size_t>(m_block.size), 0.);
+}
+
 void LBFluid::add_node_force_density(Vector3i const &node, Vector3d const &f) {
   std::ptrdiff_t const idx = local_index(node);
   Vector3d const f_lu = f * m_params.force_density_to_lu();
+  allocate_force_field();
   for (int k = 0; k < 3; ++k)
     m_force[k * m_block.size + idx] += f_lu[k];
   m_force_active = true;
@@ -666,6 +726,8 @@ void LBFluid::number_stencil_nodes() {
   auto const entries = static_cast<std::ptrdiff_t>(st.index.size());
   std::int32_t const *index = st.index.data();
   double const *mask = m_mask.data();
+  if (m_node_slot.empty()) // allocated by the first coupled particle
+    m_node_slot.assign(static_cast<std::size_t>(m_block.size), -1);
   int *node_slot = m_node_slot.data();
   int const threads = run_parallel(entries / 8) ? omp_get_max_threads() : 1;
   constexpr int touched = -2;
@@ -797,6 +859,7 @@ void LBFluid::spread_forces(std::vector<Vector3d> const &pos, std::vector<Vector
   Stencils const &st = m_stencils;
   double const a = m_params.agrid;
   double const to_lu = m_params.force_density_to_lu();
+  allocate_force_field();
   int const n = static_cast<int>(pos.size());
   m_particle_f_lu.resize(pos.size());
   parallel_for(n, [&](int p) { m_particle_f_lu[p] = forces[p] / (a * a * a) * to_lu; });
@@ -820,25 +883,34 @@ void LBFluid::spread_forces(std::vector<Vector3d> const &pos, std::vector<Vector
 
 LBFluid::RawState LBFluid::raw_state() const {
   RawState state;
-  auto const &p = m_pop[m_current];
-  state.populations.assign(p.begin(), p.end());
+  state.populations.assign(m_pop.begin(), m_pop.end());
   state.force.assign(m_force.begin(), m_force.end());
   state.force_active = m_force_active;
+  state.reversed = m_reversed;
   state.steps = m_steps;
   return state;
 }
 
 void LBFluid::set_raw_state(RawState const &state) {
-  require(
-      state.populations.size() == m_pop[m_current].size(), "LBFluid", "populations",
-      ("a state of this lattice (" + std::to_string(m_pop[m_current].size()) + " values)").c_str(),
-      state.populations.size());
-  require(state.force.size() == m_force.size(), "LBFluid", "force",
-          ("a state of this lattice (" + std::to_string(m_force.size()) + " values)").c_str(),
+  require(state.populations.size() == m_pop.size(), "LBFluid", "populations",
+          ("a state of this lattice (" + std::to_string(m_pop.size()) + " values)").c_str(),
+          state.populations.size());
+  std::size_t const force_size = 3 * static_cast<std::size_t>(m_block.size);
+  require(state.force.empty() || state.force.size() == force_size, "LBFluid", "force",
+          ("none or a state of this lattice (" + std::to_string(force_size) + " values)").c_str(),
           state.force.size());
-  std::copy(state.populations.begin(), state.populations.end(), m_pop[m_current].begin());
-  std::copy(state.force.begin(), state.force.end(), m_force.begin());
+  require(state.force_active <= !state.force.empty(), "LBFluid", "force",
+          "present when it is active", "none");
+  std::copy(state.populations.begin(), state.populations.end(), m_pop.begin());
+  if (state.force.empty()) {
+    m_force.clear();
+    m_force.shrink_to_fit();
+  } else {
+    allocate_force_field();
+    std::copy(state.force.begin(), state.force.end(), m_force.begin());
+  }
   m_force_active = state.force_active;
+  m_reversed = state.reversed;
   m_steps = state.steps;
 }
 

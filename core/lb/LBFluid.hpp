@@ -15,10 +15,12 @@
 ///  - half-way link bounce-back on boundary nodes, Ladd's term
 ///    +2 w_i rho_0 (c_i.u_wall)/c_s^2 for moving walls.
 ///
-/// Implementation: fused pull stream-collide between two grids in
-/// structure-of-arrays layout; the grid holds post-collision values, boundary
-/// links are written into the solid/ghost source slots after the halo exchange,
-/// so the kernel itself has no branch on the geometry.
+/// Implementation: one population array in structure-of-arrays layout,
+/// streamed in place with the AA pattern (see m_pop): steps alternate between
+/// a pull-and-push update and a purely local one, so that every node reads and
+/// writes the same 19 slots and no second grid is needed. Ghost slots and
+/// bounce-back links are set after each step (refresh_derived_slots()), so the
+/// kernel itself has no branch on the geometry.
 #pragma once
 
 #include "lb/D3Q19.hpp"
@@ -131,6 +133,7 @@ public:
   struct RawState {
     std::vector<double> populations, force;
     bool force_active = false;
+    bool reversed = true; ///< the layout of the populations, see m_reversed
     long long steps = 0;
   };
   RawState raw_state() const;
@@ -142,18 +145,25 @@ public:
 
 private:
   template <bool ForceField> void stream_collide();
-  void halo_exchange(double *pop);
+  /// Reversed state: the periodic images into the ghost slots that are read.
+  void fill_ghosts();
+  /// After a step from a reversed state: the ghost slots written into their images.
+  void fold_ghosts();
+  /// Ghost slots (fill_ghosts, or fold_ghosts @p after_step) and bounce-back links.
+  void refresh_derived_slots(bool after_step);
   void apply_boundary_links();
+  void allocate_force_field();
   void rebuild_boundaries();
   void check_stability() const;
   std::ptrdiff_t local_index(Vector3i const &node) const;
+  /// Index in m_pop of population i of the node at padded index @p idx (the
+  /// value it collides in the next step).
+  std::ptrdiff_t slot(int i, std::ptrdiff_t idx) const;
   Populations gather(std::ptrdiff_t idx) const;
   /// Density and momentum density sum n c of the pre-collision populations (lattice units).
   std::pair<double, Vector3d> moments(std::ptrdiff_t idx) const;
   Vector3d node_force_lu(std::ptrdiff_t idx) const;
   bool is_fluid(std::ptrdiff_t idx) const { return m_mask[idx] != 0.; }
-  double *pop(int buffer) { return m_pop[buffer].data(); }
-  double const *pop(int buffer) const { return m_pop[buffer].data(); }
 
   /// The coupling stencils of one set of positions: particle p touches lattice
   /// node index[8p + k] with weight[8p + k] (renormalised over the fluid nodes,
@@ -187,9 +197,20 @@ private:
   LBParameters m_params;
   LatticeBlock m_block;
   std::array<std::ptrdiff_t, d3q19::Q> m_shift{};
-  std::array<aligned_vector<double>, 2> m_pop; ///< [Q][padded size] each
-  int m_current = 0;                           ///< buffer with the current post-collision values
-  aligned_vector<double> m_force;              ///< [3][padded size] extra force, lattice units
+  /// The populations, [Q][padded size], one array streamed in place (the AA
+  /// pattern of Bailey et al. 2009). Two layouts alternate step by step:
+  ///  - reversed (m_reversed, the start): every node keeps its post-collision
+  ///    f_i in its own slot opp(i); population n_i of node y (the value it
+  ///    collides next) is slot opp(i) of its upstream neighbour y - c_i;
+  ///  - natural: n_i of node y is its own slot i.
+  /// A step from a reversed state pulls and pushes (neighbour slots), a step
+  /// from a natural state reads and writes its own slots only; slot() hides
+  /// the difference from everything outside the kernel.
+  aligned_vector<double> m_pop;
+  bool m_reversed = true;
+  /// [3][padded size] extra force, lattice units; allocated by the first
+  /// force added (a fluid without particles does without it).
+  aligned_vector<double> m_force;
   bool m_force_active = false;
   aligned_vector<double> m_mask;        ///< 1 for fluid nodes, 0 for solid and ghost (padded index)
   std::vector<std::int16_t> m_boundary; ///< owning boundary per node, -1 for fluid
@@ -197,9 +218,9 @@ private:
   std::vector<Link> m_links;
   std::vector<Vector3d> m_link_momentum; ///< per boundary, reused every step
   Stencils m_stencils;
-  std::vector<int> m_node_slot;          ///< per padded node, its slot while stencils are built
-  std::vector<int> m_part_offsets;       ///< per thread, its first slot while stencils are built
-  std::vector<int> m_slot_offsets;       ///< per thread and slot, its count, then fill position
+  std::vector<int> m_node_slot;    ///< per padded node, its slot while stencils are built (lazily)
+  std::vector<int> m_part_offsets; ///< per thread, its first slot while stencils are built
+  std::vector<int> m_slot_offsets; ///< per thread and slot, its count, then fill position
   std::vector<std::int32_t> m_new_index; ///< stencil nodes being built, compared with the last
   std::vector<double> m_stencil_total;   ///< per particle: fluid weight before renormalising
   std::vector<double> m_slot_inv_rho;    ///< per slot: 1/density (lattice units)

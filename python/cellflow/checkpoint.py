@@ -27,7 +27,12 @@ from . import shapes as _shapes
 from ._params import ParameterError
 
 FORMAT = "cellflow-checkpoint"
-VERSION = 1
+VERSION = 2
+# Version 1 (before the in-place LB) stored the post-collision populations of
+# two grids; they are the reversed layout of version 2 with the arrays of
+# opposite directions swapped, so version 1 files load and continue as well.
+READABLE = (1, 2)
+_OPPOSITE = np.array([0, 2, 1, 4, 3, 6, 5, 8, 7, 10, 9, 12, 11, 14, 13, 16, 15, 18, 17])
 
 
 class CheckpointError(ParameterError):
@@ -128,10 +133,11 @@ def save(system, path):
                 put(f"cell_types/{k}/nodes", t.mesh_nodes)
                 put(f"cell_types/{k}/triangles", t.mesh_triangles)
             if system.lb is not None:
-                pop, force, active, steps = system.lb._core.raw_state()
+                pop, force, active, reversed_, steps = system.lb._core.raw_state()
                 put("lb/populations", pop)
                 put("lb/force", force)
                 f["lb"].attrs["force_active"] = bool(active)
+                f["lb"].attrs["reversed"] = bool(reversed_)
                 f["lb"].attrs["steps"] = int(steps)
         with open(tmp, "rb+") as fh:
             os.fsync(fh.fileno())
@@ -159,13 +165,18 @@ def load(path):
     with f:
         if f.attrs.get("format") != FORMAT:
             raise CheckpointError(f"checkpoint {path}: not a CellFlow checkpoint")
-        if f.attrs.get("version") != VERSION:
-            raise CheckpointError(f"checkpoint {path}: format version {f.attrs.get('version')}, "
-                                  f"this CellFlow reads version {VERSION}")
+        version = f.attrs.get("version")
+        if version not in READABLE:
+            raise CheckpointError(f"checkpoint {path}: format version {version}, this CellFlow "
+                                  f"reads versions {', '.join(map(str, READABLE))}")
         try:
             setup = json.loads(f.attrs["setup"])
             arrays = {name: f[name][()] for name in _dataset_names(f)}
             lb_attrs = dict(f["lb"].attrs) if "lb" in f else None
+            if lb_attrs is not None and version == 1:
+                pop = arrays["lb/populations"]
+                arrays["lb/populations"] = pop.reshape(19, -1)[_OPPOSITE].ravel()
+                lb_attrs["reversed"] = True
         except (OSError, KeyError, ValueError) as e:
             raise CheckpointError(f"checkpoint {path}: damaged ({e})") from None
     return _rebuild(setup, arrays, lb_attrs, LBFluid, OifCell, OifCellType, System)
@@ -232,6 +243,7 @@ def _rebuild(setup, arrays, lb_attrs, LBFluid, OifCell, OifCellType, System):
             system.thermostat.set_lb_friction(particle_type=int(ptype), gamma=gamma)
     if lb is not None:
         system.lb._core.set_raw_state(arrays["lb/populations"], arrays["lb/force"],
-                                      bool(lb_attrs["force_active"]), int(lb_attrs["steps"]))
+                                      bool(lb_attrs["force_active"]),
+                                      bool(lb_attrs["reversed"]), int(lb_attrs["steps"]))
     core.restore(setup["steps"], setup["time"], arrays["particles/f"])  # last: setters above
     return system                                                       # invalidate forces

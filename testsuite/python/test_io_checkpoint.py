@@ -44,14 +44,15 @@ def state(system):
     return parts.pos, parts.v, parts.f, pop, system.time
 
 
-def test_restart_continues_bit_for_bit(tmp_path):
+@pytest.mark.parametrize("steps", [40, 42])  # the fluid (tau = 2 dt) in either layout
+def test_restart_continues_bit_for_bit(tmp_path, steps):
     a = make_system()
-    a.integrator.run(40)
+    a.integrator.run(steps)
     path = tmp_path / "run.chk"
     checkpoint.save(a, path)
     a.integrator.run(60)
     b = checkpoint.load(path)
-    assert b.time == pytest.approx(40 * 0.05)
+    assert b.time == pytest.approx(steps * 0.05)
     assert len(b.cells) == 2 and len(b.part) == 42 + 1 + 141
     b.integrator.run(60)
     for x, y in zip(state(a), state(b)):

@@ -1,0 +1,123 @@
+"""The in-place (AA) streaming: its two alternating layouts are invisible.
+
+After an even number of steps the populations sit in the reversed layout,
+after an odd number in the natural one; node access, the coupling, the wall
+forces and checkpoints must give the same physical values in both."""
+
+import os
+
+import numpy as np
+import pytest
+
+import cellflow
+from cellflow import checkpoint
+from lb_helpers import make_fluid
+
+DATA = os.path.join(os.path.dirname(__file__), "..", "data")
+
+
+@pytest.mark.parametrize("steps", [0, 1, 2, 5])
+def test_uniform_body_force_accelerates_every_node_on_both_layouts(steps):
+    # A periodic fluid at rest under a body force f gains f tau / rho of
+    # velocity per step on every node, exactly (the force enters the momentum
+    # as j -> j + f): round-off only, 1e-12 of one step's gain per step (the
+    # populations are ~0.1 and carry ~1e-17 of absolute round-off).
+    f = np.array([1e-4, -2e-4, 5e-5])
+    system, lbf = make_fluid([5, 4, 3], ext_force_density=f)
+    system.integrator.run(steps)
+    u = lbf[:, :, :].velocity
+    assert np.allclose(u, steps * f, rtol=0, atol=1e-12 * (steps + 1) * np.abs(f).max())
+    assert np.allclose(lbf[:, :, :].density, 1.0, rtol=0, atol=1e-14)
+
+
+def random_flow(system, lbf, seed):
+    rng = np.random.default_rng(seed)
+    shape = lbf.shape
+    lbf[:, :, :].velocity = rng.uniform(-0.02, 0.02, shape + (3,))
+    lbf[:, :, :].density = 1.0 + rng.uniform(-0.01, 0.01, shape)
+
+
+@pytest.mark.parametrize("source_steps, target_steps", [(3, 0), (2, 1), (3, 1)])
+def test_populations_copied_between_layouts_evolve_identically(source_steps, target_steps):
+    # Fluid A evolves a random flow for source_steps; fluid B, after
+    # target_steps of its own (the other layout, or the same one), gets A's
+    # populations node by node. Both then evolve alike: what node access reads
+    # and writes is the physical state whatever the layout. Agreement to
+    # round-off: reading adds w_i rho_0 to the stored deviations, writing
+    # subtracts it again.
+    sa, a = make_fluid([6, 5, 4], ext_force_density=[1e-5, 0, 0])
+    random_flow(sa, a, 1)
+    sa.integrator.run(source_steps)
+    sb, b = make_fluid([6, 5, 4], ext_force_density=[1e-5, 0, 0])
+    sb.integrator.run(target_steps)
+    b[:, :, :].population = a[:, :, :].population
+    np.testing.assert_allclose(b[:, :, :].velocity, a[:, :, :].velocity, rtol=0, atol=1e-15)
+    sa.integrator.run(4)
+    sb.integrator.run(4)
+    np.testing.assert_allclose(b[:, :, :].velocity, a[:, :, :].velocity, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(b[:, :, :].density, a[:, :, :].density, rtol=0, atol=1e-14)
+
+
+def test_wall_force_does_not_alternate_with_the_layout():
+    # Couette flow near its steady state: the force on the moving wall changes
+    # smoothly from step to step; an error on one layout would make it jump
+    # between odd and even steps. The steady value is the shear stress
+    # eta v / h on the wall area (h = 8 nodes between the walls' surfaces).
+    system, lbf = make_fluid([4, 4, 10])
+    lbf.add_boundary(cellflow.shapes.Wall(normal=[0, 0, 1], dist=1.0))
+    lbf.add_boundary(cellflow.shapes.Wall(normal=[0, 0, -1], dist=-9.0), velocity=[0.01, 0, 0])
+    system.integrator.run(3000)
+    forces = []
+    for _ in range(6):
+        system.integrator.run(1)
+        forces.append(lbf._core.boundary_force(1)[0])
+    forces = np.array(forces)
+    second_difference = forces[2:] - 2 * forces[1:-1] + forces[:-2]
+    assert np.abs(second_difference).max() < 1e-9 * abs(forces[0])
+    stress = (1.0 / 6.0) * 0.01 / 8.0 * 16  # eta v / h times the 4 x 4 wall
+    assert forces[-1] == pytest.approx(-stress, rel=1e-3)
+
+
+@pytest.mark.parametrize("steps", [0, 1, 2, 3])
+def test_coupling_sees_the_same_fluid_on_both_layouts(steps):
+    # A uniform flow u0 stays uniform; a resting particle then feels xi u0
+    # from the interpolated velocity whatever the layout.
+    system, lbf = make_fluid([6, 6, 6], tau=0.1, kinematic_viscosity=1.5)
+    u0 = np.array([1e-3, -2e-3, 4e-4])
+    lbf[:, :, :].velocity = np.broadcast_to(u0, (6, 6, 6, 3))
+    system.integrator.run(steps)
+    p = system.part.add(pos=[2.3, 4.1, 0.7], mass=10.0)
+    system.thermostat.set_lb(LB_fluid=lbf, gamma=2.0)
+    system.integrator.run(0)
+    np.testing.assert_allclose(p.f[0], 2.0 * u0, rtol=1e-12, atol=0)
+
+
+def test_version_1_checkpoint_loads_and_continues():
+    # Written by the two-grid build (testsuite/data/make_checkpoint_v1.py):
+    # a coupled fluid between a moving and a fixed wall after 13 steps, and
+    # its state 7 steps later. The fluid alone continues bit for bit (the LB
+    # arithmetic is unchanged); the coupling now sums its interpolation in
+    # another order, which moves the last bits: agreement to 1e-12 of the
+    # largest value.
+    path = os.path.join(DATA, "checkpoint_v1.h5")
+    s = checkpoint.load(path)
+    s.integrator.run(7)
+    expected = np.load(os.path.join(DATA, "checkpoint_v1_after7.npz"))
+    got = {"velocity": s.lb[:, :, :].velocity, "density": s.lb[:, :, :].density,
+           "pos": s.part.all().pos, "v": s.part.all().v, "f": s.part.all().f,
+           "wall_force": s.lb._core.boundary_force(0)}
+    for key, value in got.items():
+        scale = np.abs(expected[key]).max()
+        np.testing.assert_allclose(value, expected[key], rtol=0, atol=1e-12 * scale, err_msg=key)
+    assert np.abs(expected["velocity"]).max() > 1e-4  # the fluid moves
+
+
+def test_unknown_checkpoint_version_is_refused(tmp_path):
+    import h5py
+    system, lbf = make_fluid([4, 4, 4])
+    path = tmp_path / "run.chk"
+    checkpoint.save(system, path)
+    with h5py.File(path, "r+") as f:
+        f.attrs["version"] = 3
+    with pytest.raises(checkpoint.CheckpointError, match="version 3.*reads versions 1, 2"):
+        checkpoint.load(path)
