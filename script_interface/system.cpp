@@ -26,6 +26,8 @@ void bind_system(py::module_ &m) {
   m.def("stream_triad_bandwidth", &utils::stream_triad_bandwidth, py::arg("n"), py::arg("repeats"),
         py::call_guard<py::gil_scoped_release>(),
         "Memory bandwidth in bytes/s of a STREAM triad (for the benchmarks)");
+  m.def("stream_update_bandwidth", &utils::stream_update_bandwidth, py::arg("n"),
+        py::arg("repeats"), "In-place update bandwidth (bytes/s, 16 per element)");
   m.def("omp_max_threads", [] { return omp_get_max_threads(); });
 }
 

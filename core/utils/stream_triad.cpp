@@ -30,4 +30,22 @@ double stream_triad_bandwidth(std::size_t n, int repeats) {
   return 24. * static_cast<double>(n) / best;
 }
 
+double stream_update_bandwidth(std::size_t n, int repeats) {
+  aligned_vector<double> a(n);
+  auto const size = static_cast<std::ptrdiff_t>(n);
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t i = 0; i < size; ++i)
+    a[i] = 1.;
+  double best = 1e300;
+  for (int r = 0; r < repeats; ++r) {
+    auto const start = std::chrono::steady_clock::now();
+#pragma omp parallel for simd schedule(static)
+    for (std::ptrdiff_t i = 0; i < size; ++i)
+      a[i] = 0.999 * a[i] + 1e-3;
+    std::chrono::duration<double> const dt = std::chrono::steady_clock::now() - start;
+    best = std::min(best, dt.count());
+  }
+  return 16. * static_cast<double>(n) / best;
+}
+
 } // namespace cellflow::utils

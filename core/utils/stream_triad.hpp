@@ -10,4 +10,11 @@ namespace cellflow::utils {
 /// counting 24 bytes per element (two loads, one store, no write-allocate, as STREAM).
 double stream_triad_bandwidth(std::size_t n, int repeats);
 
+/// Best bandwidth (bytes/s) of @p repeats in-place updates a = s a + t over an
+/// array of @p n doubles, counting 16 bytes per element (one load, one store
+/// to the same line): the access pattern of an in-place LB step, which moves
+/// no write-allocate traffic. Its ceiling on these machines is lower than the
+/// triad's real traffic (24 counted + 8 write-allocate bytes per element).
+double stream_update_bandwidth(std::size_t n, int repeats);
+
 } // namespace cellflow::utils
