@@ -410,12 +410,12 @@ void LBFluid::refresh_derived_slots(bool after_step) {
 void LBFluid::apply_boundary_links() {
   if (m_links.empty())
     return;
-  for (auto &bnd : m_boundaries)
-    bnd.force.setZero();
   double *p = m_pop.data();
-  std::ptrdiff_t const stride = m_block.size;
-  auto &momentum = m_link_momentum;
-  momentum.assign(m_boundaries.size(), Vector3d::Zero()); // no allocation after the first step
+  // the momentum handed to each wall, summed per direction first: consecutive
+  // links then add to different sums instead of waiting for one another
+  auto &sums = m_link_sums;
+  sums.assign(m_boundaries.size() * Q, 0.); // no allocation after the first step
+  double const rest = 2. * m_rho0_lu;
   for (auto const &link : m_links) {
     // The fluid node pulls n_i across the wall: it gets back its own outgoing
     // f_ib (ib = opp(i)) plus the moving-wall term. Both live in slot i of the
@@ -423,21 +423,21 @@ void LBFluid::apply_boundary_links() {
     // sits in the node's slot and n_i is read from the source's; after a step
     // from a reversed state f_ib was pushed to the source's slot and n_i is
     // read from the node's.
-    int const i = link.dir, ib = opposite[i];
-    std::ptrdiff_t const node_slot = i * stride + link.fluid;
-    std::ptrdiff_t const source_slot = ib * stride + link.source;
-    std::ptrdiff_t const from = m_reversed ? node_slot : source_slot;
-    std::ptrdiff_t const to = m_reversed ? source_slot : node_slot;
+    std::ptrdiff_t const from = m_reversed ? link.node_slot : link.source_slot;
+    std::ptrdiff_t const to = m_reversed ? link.source_slot : link.node_slot;
     double const outgoing = p[from];
     double const reflected = outgoing + link.wall_term;
     p[to] = reflected;
     // momentum handed to the wall: c_ib (n_ib + n_i) with full populations
-    double const full = outgoing + reflected + 2. * w[i] * m_rho0_lu;
-    momentum[link.boundary] -= full * Vector3d(c[i][0], c[i][1], c[i][2]);
+    sums[link.boundary * Q + link.dir] += outgoing + reflected + rest * w[link.dir];
   }
   double const to_force = m_params.agrid / (m_params.tau * m_params.tau);
-  for (std::size_t b = 0; b < m_boundaries.size(); ++b)
-    m_boundaries[b].force = momentum[b] * to_force;
+  for (std::size_t b = 0; b < m_boundaries.size(); ++b) {
+    Vector3d momentum = Vector3d::Zero();
+    for (int i = 1; i < Q; ++i)
+      momentum -= sums[b * Q + i] * Vector3d(c[i][0], c[i][1], c[i][2]);
+    m_boundaries[b].force = momentum * to_force;
+  }
 }
 
 int LBFluid::add_boundary(std::shared_ptr<shapes::Shape const> shape, Vector3d const &velocity) {
@@ -508,7 +508,8 @@ void LBFluid::rebuild_boundaries() {
           int const b = m_boundary[from_idx];
           Vector3d const uw = m_boundaries[b].velocity * to_lu;
           double const cu = c[i][0] * uw[0] + c[i][1] * uw[1] + c[i][2] * uw[2];
-          m_links.push_back({idx - m_shift[i], idx, i, b, 6. * w[i] * m_rho0_lu * cu});
+          m_links.push_back({i * m_block.size + idx, opposite[i] * m_block.size + idx - m_shift[i],
+                             i, b, 6. * w[i] * m_rho0_lu * cu});
         }
       }
   refresh_derived_slots(false);

@@ -186,10 +186,12 @@ private:
   /// Numbers the fluid nodes of m_stencils.index (slot, node, first, entries).
   void number_stencil_nodes();
 
+  /// A bounce-back link: the fluid node pulls direction dir from a solid node
+  /// (or its ghost image), see apply_boundary_links().
   struct Link {
-    std::ptrdiff_t source; ///< padded slot pulled by the fluid node (solid or ghost image)
-    std::ptrdiff_t fluid;  ///< padded index of the fluid node
-    int dir;               ///< direction pulled by the fluid node
+    std::ptrdiff_t node_slot;   ///< slot dir of the fluid node (index in m_pop)
+    std::ptrdiff_t source_slot; ///< slot opp(dir) of the solid or ghost source
+    int dir;
     int boundary;
     double wall_term; ///< 6 w_i rho_0 c_i.u_wall (lattice units)
   };
@@ -216,7 +218,7 @@ private:
   std::vector<std::int16_t> m_boundary; ///< owning boundary per node, -1 for fluid
   std::vector<LBBoundary> m_boundaries;
   std::vector<Link> m_links;
-  std::vector<Vector3d> m_link_momentum; ///< per boundary, reused every step
+  std::vector<double> m_link_sums; ///< per boundary and direction, reused every step
   Stencils m_stencils;
   std::vector<int> m_node_slot;    ///< per padded node, its slot while stencils are built (lazily)
   std::vector<int> m_part_offsets; ///< per thread, its first slot while stencils are built
