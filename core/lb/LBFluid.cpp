@@ -106,7 +106,7 @@ namespace {
 constexpr std::ptrdiff_t chunk_nodes = 1024;
 } // namespace
 
-template <bool ForceField> void LBFluid::stream_collide() {
+template <bool ForceField> bool LBFluid::stream_collide() {
   // In place (AA pattern): from a reversed state each node pulls n_i from the
   // slot opp(i) of its upstream neighbour and pushes its post-collision f_i
   // to slot i of its downstream one; from a natural state it reads slot i and
@@ -123,7 +123,8 @@ template <bool ForceField> void LBFluid::stream_collide() {
   }
   int const ny = m_block.n[1], nz = m_block.n[2];
   // The interior rows of one z plane, ghost x nodes included, are contiguous;
-  // the ghost nodes are computed as solid (written 0) and refreshed by the halo.
+  // the ghost nodes are computed as solid (mask 0), and what they write is
+  // overwritten by fill_ghosts()/fold_ghosts() and the boundary links.
   std::ptrdiff_t const plane_len = static_cast<std::ptrdiff_t>(ny) * m_block.padded[0];
   std::ptrdiff_t const chunks = (plane_len + chunk_nodes - 1) / chunk_nodes;
   double const gs = m_gamma_shear, gb = m_gamma_bulk;
@@ -138,141 +139,139 @@ template <bool ForceField> void LBFluid::stream_collide() {
 
   // one work item: a contiguous run of one z plane; returns 1 if a node broke the limits
   auto const update = [&](std::ptrdiff_t item) -> int {
-    {
-      int const z = 1 + static_cast<int>(item / chunks);
-      std::ptrdiff_t const chunk = item % chunks;
-      std::ptrdiff_t const begin = m_block.index(0, 1, z) + chunk * chunk_nodes;
-      std::ptrdiff_t const len = std::min(chunk_nodes, plane_len - chunk * chunk_nodes);
-      double *__restrict fx = force + begin;
-      double *__restrict fy = force + stride + begin;
-      double *__restrict fz = force + 2 * stride + begin;
-      double const *__restrict fl = fluid + begin;
-      double const *r0 = in[0] + begin;
-      double const *r1 = in[1] + begin;
-      double const *r2 = in[2] + begin;
-      double const *r3 = in[3] + begin;
-      double const *r4 = in[4] + begin;
-      double const *r5 = in[5] + begin;
-      double const *r6 = in[6] + begin;
-      double const *r7 = in[7] + begin;
-      double const *r8 = in[8] + begin;
-      double const *r9 = in[9] + begin;
-      double const *r10 = in[10] + begin;
-      double const *r11 = in[11] + begin;
-      double const *r12 = in[12] + begin;
-      double const *r13 = in[13] + begin;
-      double const *r14 = in[14] + begin;
-      double const *r15 = in[15] + begin;
-      double const *r16 = in[16] + begin;
-      double const *r17 = in[17] + begin;
-      double const *r18 = in[18] + begin;
-      double *d0 = out[0] + begin;
-      double *d1 = out[1] + begin;
-      double *d2 = out[2] + begin;
-      double *d3 = out[3] + begin;
-      double *d4 = out[4] + begin;
-      double *d5 = out[5] + begin;
-      double *d6 = out[6] + begin;
-      double *d7 = out[7] + begin;
-      double *d8 = out[8] + begin;
-      double *d9 = out[9] + begin;
-      double *d10 = out[10] + begin;
-      double *d11 = out[11] + begin;
-      double *d12 = out[12] + begin;
-      double *d13 = out[13] + begin;
-      double *d14 = out[14] + begin;
-      double *d15 = out[15] + begin;
-      double *d16 = out[16] + begin;
-      double *d17 = out[17] + begin;
-      double *d18 = out[18] + begin;
-      double u2_max = 0., rho_sum = 0.;
+    int const z = 1 + static_cast<int>(item / chunks);
+    std::ptrdiff_t const chunk = item % chunks;
+    std::ptrdiff_t const begin = m_block.index(0, 1, z) + chunk * chunk_nodes;
+    std::ptrdiff_t const len = std::min(chunk_nodes, plane_len - chunk * chunk_nodes);
+    double *__restrict fx = force + begin;
+    double *__restrict fy = force + stride + begin;
+    double *__restrict fz = force + 2 * stride + begin;
+    double const *__restrict fl = fluid + begin;
+    double const *r0 = in[0] + begin;
+    double const *r1 = in[1] + begin;
+    double const *r2 = in[2] + begin;
+    double const *r3 = in[3] + begin;
+    double const *r4 = in[4] + begin;
+    double const *r5 = in[5] + begin;
+    double const *r6 = in[6] + begin;
+    double const *r7 = in[7] + begin;
+    double const *r8 = in[8] + begin;
+    double const *r9 = in[9] + begin;
+    double const *r10 = in[10] + begin;
+    double const *r11 = in[11] + begin;
+    double const *r12 = in[12] + begin;
+    double const *r13 = in[13] + begin;
+    double const *r14 = in[14] + begin;
+    double const *r15 = in[15] + begin;
+    double const *r16 = in[16] + begin;
+    double const *r17 = in[17] + begin;
+    double const *r18 = in[18] + begin;
+    double *d0 = out[0] + begin;
+    double *d1 = out[1] + begin;
+    double *d2 = out[2] + begin;
+    double *d3 = out[3] + begin;
+    double *d4 = out[4] + begin;
+    double *d5 = out[5] + begin;
+    double *d6 = out[6] + begin;
+    double *d7 = out[7] + begin;
+    double *d8 = out[8] + begin;
+    double *d9 = out[9] + begin;
+    double *d10 = out[10] + begin;
+    double *d11 = out[11] + begin;
+    double *d12 = out[12] + begin;
+    double *d13 = out[13] + begin;
+    double *d14 = out[14] + begin;
+    double *d15 = out[15] + begin;
+    double *d16 = out[16] + begin;
+    double *d17 = out[17] + begin;
+    double *d18 = out[18] + begin;
+    double u2_max = 0., rho_sum = 0.;
 #pragma omp simd reduction(max : u2_max) reduction(+ : rho_sum)
-      for (std::ptrdiff_t x = 0; x < len; ++x) {
-        double const n0 = r0[x], n1 = r1[x], n2 = r2[x], n3 = r3[x], n4 = r4[x], n5 = r5[x],
-                     n6 = r6[x], n7 = r7[x], n8 = r8[x], n9 = r9[x], n10 = r10[x], n11 = r11[x],
-                     n12 = r12[x], n13 = r13[x], n14 = r14[x], n15 = r15[x], n16 = r16[x],
-                     n17 = r17[x], n18 = r18[x];
-        // moments of the deviations n_i - w_i rho_0
-        double const rho_dev = n0 + n1 + n2 + n3 + n4 + n5 + n6 + n7 + n8 + n9 + n10 + n11 + n12 +
-                               n13 + n14 + n15 + n16 + n17 + n18;
-        double const jx = (n1 - n2) + (n7 - n8) + (n9 - n10) + (n11 - n12) + (n13 - n14);
-        double const jy = (n3 - n4) + (n7 - n8) - (n9 - n10) + (n15 - n16) + (n17 - n18);
-        double const jz = (n5 - n6) + (n11 - n12) - (n13 - n14) + (n15 - n16) - (n17 - n18);
-        double const pxx = n1 + n2 + n7 + n8 + n9 + n10 + n11 + n12 + n13 + n14;
-        double const pyy = n3 + n4 + n7 + n8 + n9 + n10 + n15 + n16 + n17 + n18;
-        double const pzz = n5 + n6 + n11 + n12 + n13 + n14 + n15 + n16 + n17 + n18;
-        double const pxy = (n7 + n8) - (n9 + n10);
-        double const pxz = (n11 + n12) - (n13 + n14);
-        double const pyz = (n15 + n16) - (n17 + n18);
+    for (std::ptrdiff_t x = 0; x < len; ++x) {
+      double const n0 = r0[x], n1 = r1[x], n2 = r2[x], n3 = r3[x], n4 = r4[x], n5 = r5[x],
+                   n6 = r6[x], n7 = r7[x], n8 = r8[x], n9 = r9[x], n10 = r10[x], n11 = r11[x],
+                   n12 = r12[x], n13 = r13[x], n14 = r14[x], n15 = r15[x], n16 = r16[x],
+                   n17 = r17[x], n18 = r18[x];
+      // moments of the deviations n_i - w_i rho_0
+      double const rho_dev = n0 + n1 + n2 + n3 + n4 + n5 + n6 + n7 + n8 + n9 + n10 + n11 + n12 +
+                             n13 + n14 + n15 + n16 + n17 + n18;
+      double const jx = (n1 - n2) + (n7 - n8) + (n9 - n10) + (n11 - n12) + (n13 - n14);
+      double const jy = (n3 - n4) + (n7 - n8) - (n9 - n10) + (n15 - n16) + (n17 - n18);
+      double const jz = (n5 - n6) + (n11 - n12) - (n13 - n14) + (n15 - n16) - (n17 - n18);
+      double const pxx = n1 + n2 + n7 + n8 + n9 + n10 + n11 + n12 + n13 + n14;
+      double const pyy = n3 + n4 + n7 + n8 + n9 + n10 + n15 + n16 + n17 + n18;
+      double const pzz = n5 + n6 + n11 + n12 + n13 + n14 + n15 + n16 + n17 + n18;
+      double const pxy = (n7 + n8) - (n9 + n10);
+      double const pxz = (n11 + n12) - (n13 + n14);
+      double const pyz = (n15 + n16) - (n17 + n18);
 
-        double Fx = ex, Fy = ey, Fz = ez;
-        if constexpr (ForceField) {
-          Fx += fx[x];
-          Fy += fy[x];
-          Fz += fz[x];
-          fx[x] = 0.;
-          fy[x] = 0.;
-          fz[x] = 0.;
-        }
-        double const rho = rho0 + rho_dev;
-        double const inv_rho = 1. / rho;
-        double const jhx = jx + 0.5 * Fx, jhy = jy + 0.5 * Fy, jhz = jz + 0.5 * Fz;
-        double const ux = jhx * inv_rho, uy = jhy * inv_rho, uz = jhz * inv_rho;
-        // non-equilibrium stress Pi - Pi_eq (Pi_eq = rho/3 I + rho u u)
-        double const rd3 = rho_dev * (1. / 3.);
-        double const qxx = pxx - rd3 - jhx * ux, qyy = pyy - rd3 - jhy * uy,
-                     qzz = pzz - rd3 - jhz * uz;
-        double const qxy = pxy - jhx * uy, qxz = pxz - jhx * uz, qyz = pyz - jhy * uz;
-        double const uf = ux * Fx + uy * Fy + uz * Fz;
-        double const shift = dg3 * (qxx + qyy + qzz + uf);
-        // post-collision stress minus rho/3 I, forcing included
-        double const sxx = jhx * ux + gs * qxx + as * ux * Fx + shift;
-        double const syy = jhy * uy + gs * qyy + as * uy * Fy + shift;
-        double const szz = jhz * uz + gs * qzz + as * uz * Fz + shift;
-        double const sxy = jhx * uy + gs * qxy + 0.5 * as * (ux * Fy + uy * Fx);
-        double const sxz = jhx * uz + gs * qxz + 0.5 * as * (ux * Fz + uz * Fx);
-        double const syz = jhy * uz + gs * qyz + 0.5 * as * (uy * Fz + uz * Fy);
-        double const jpx = jx + Fx, jpy = jy + Fy, jpz = jz + Fz;
-        double const a = rho_dev - 1.5 * (sxx + syy + szz);
-        // stability watch, as reductions that vectorise: the largest speed
-        // on a fluid node, and a sum of densities that any NaN/inf poisons
-        double const mask = fl[x];
-        u2_max = std::max(u2_max, mask * (ux * ux + uy * uy + uz * uz));
-        rho_sum += mask * rho;
-
-        double const e1 = w1 * (a + 4.5 * sxx), o1 = (3. * w1) * jpx;
-        double const e3 = w1 * (a + 4.5 * syy), o3 = (3. * w1) * jpy;
-        double const e5 = w1 * (a + 4.5 * szz), o5 = (3. * w1) * jpz;
-        double const e7 = w2 * (a + 4.5 * (sxx + syy + 2. * sxy)), o7 = (3. * w2) * (jpx + jpy);
-        double const e9 = w2 * (a + 4.5 * (sxx + syy - 2. * sxy)), o9 = (3. * w2) * (jpx - jpy);
-        double const e11 = w2 * (a + 4.5 * (sxx + szz + 2. * sxz)), o11 = (3. * w2) * (jpx + jpz);
-        double const e13 = w2 * (a + 4.5 * (sxx + szz - 2. * sxz)), o13 = (3. * w2) * (jpx - jpz);
-        double const e15 = w2 * (a + 4.5 * (syy + szz + 2. * syz)), o15 = (3. * w2) * (jpy + jpz);
-        double const e17 = w2 * (a + 4.5 * (syy + szz - 2. * syz)), o17 = (3. * w2) * (jpy - jpz);
-        // solid (and ghost) nodes are kept at rest (mask 0); the slots that
-        // matter are rewritten by the halo exchange and the boundary links
-        d0[x] = mask * (w0 * a);
-        d1[x] = mask * (e1 + o1);
-        d2[x] = mask * (e1 - o1);
-        d3[x] = mask * (e3 + o3);
-        d4[x] = mask * (e3 - o3);
-        d5[x] = mask * (e5 + o5);
-        d6[x] = mask * (e5 - o5);
-        d7[x] = mask * (e7 + o7);
-        d8[x] = mask * (e7 - o7);
-        d9[x] = mask * (e9 + o9);
-        d10[x] = mask * (e9 - o9);
-        d11[x] = mask * (e11 + o11);
-        d12[x] = mask * (e11 - o11);
-        d13[x] = mask * (e13 + o13);
-        d14[x] = mask * (e13 - o13);
-        d15[x] = mask * (e15 + o15);
-        d16[x] = mask * (e15 - o15);
-        d17[x] = mask * (e17 + o17);
-        d18[x] = mask * (e17 - o17);
+      double Fx = ex, Fy = ey, Fz = ez;
+      if constexpr (ForceField) {
+        Fx += fx[x];
+        Fy += fy[x];
+        Fz += fz[x];
+        fx[x] = 0.;
+        fy[x] = 0.;
+        fz[x] = 0.;
       }
-      return static_cast<int>(!(u2_max <= vmax2) || !std::isfinite(rho_sum));
+      double const rho = rho0 + rho_dev;
+      double const inv_rho = 1. / rho;
+      double const jhx = jx + 0.5 * Fx, jhy = jy + 0.5 * Fy, jhz = jz + 0.5 * Fz;
+      double const ux = jhx * inv_rho, uy = jhy * inv_rho, uz = jhz * inv_rho;
+      // non-equilibrium stress Pi - Pi_eq (Pi_eq = rho/3 I + rho u u)
+      double const rd3 = rho_dev * (1. / 3.);
+      double const qxx = pxx - rd3 - jhx * ux, qyy = pyy - rd3 - jhy * uy,
+                   qzz = pzz - rd3 - jhz * uz;
+      double const qxy = pxy - jhx * uy, qxz = pxz - jhx * uz, qyz = pyz - jhy * uz;
+      double const uf = ux * Fx + uy * Fy + uz * Fz;
+      double const shift = dg3 * (qxx + qyy + qzz + uf);
+      // post-collision stress minus rho/3 I, forcing included
+      double const sxx = jhx * ux + gs * qxx + as * ux * Fx + shift;
+      double const syy = jhy * uy + gs * qyy + as * uy * Fy + shift;
+      double const szz = jhz * uz + gs * qzz + as * uz * Fz + shift;
+      double const sxy = jhx * uy + gs * qxy + 0.5 * as * (ux * Fy + uy * Fx);
+      double const sxz = jhx * uz + gs * qxz + 0.5 * as * (ux * Fz + uz * Fx);
+      double const syz = jhy * uz + gs * qyz + 0.5 * as * (uy * Fz + uz * Fy);
+      double const jpx = jx + Fx, jpy = jy + Fy, jpz = jz + Fz;
+      double const a = rho_dev - 1.5 * (sxx + syy + szz);
+      // stability watch, as reductions that vectorise: the largest speed
+      // on a fluid node, and a sum of densities that any NaN/inf poisons
+      double const mask = fl[x];
+      u2_max = std::max(u2_max, mask * (ux * ux + uy * uy + uz * uz));
+      rho_sum += mask * rho;
+
+      double const e1 = w1 * (a + 4.5 * sxx), o1 = (3. * w1) * jpx;
+      double const e3 = w1 * (a + 4.5 * syy), o3 = (3. * w1) * jpy;
+      double const e5 = w1 * (a + 4.5 * szz), o5 = (3. * w1) * jpz;
+      double const e7 = w2 * (a + 4.5 * (sxx + syy + 2. * sxy)), o7 = (3. * w2) * (jpx + jpy);
+      double const e9 = w2 * (a + 4.5 * (sxx + syy - 2. * sxy)), o9 = (3. * w2) * (jpx - jpy);
+      double const e11 = w2 * (a + 4.5 * (sxx + szz + 2. * sxz)), o11 = (3. * w2) * (jpx + jpz);
+      double const e13 = w2 * (a + 4.5 * (sxx + szz - 2. * sxz)), o13 = (3. * w2) * (jpx - jpz);
+      double const e15 = w2 * (a + 4.5 * (syy + szz + 2. * syz)), o15 = (3. * w2) * (jpy + jpz);
+      double const e17 = w2 * (a + 4.5 * (syy + szz - 2. * syz)), o17 = (3. * w2) * (jpy - jpz);
+      // solid (and ghost) nodes are kept at rest (mask 0); the slots that
+      // matter are rewritten by the halo exchange and the boundary links
+      d0[x] = mask * (w0 * a);
+      d1[x] = mask * (e1 + o1);
+      d2[x] = mask * (e1 - o1);
+      d3[x] = mask * (e3 + o3);
+      d4[x] = mask * (e3 - o3);
+      d5[x] = mask * (e5 + o5);
+      d6[x] = mask * (e5 - o5);
+      d7[x] = mask * (e7 + o7);
+      d8[x] = mask * (e7 - o7);
+      d9[x] = mask * (e9 + o9);
+      d10[x] = mask * (e9 - o9);
+      d11[x] = mask * (e11 + o11);
+      d12[x] = mask * (e11 - o11);
+      d13[x] = mask * (e13 + o13);
+      d14[x] = mask * (e13 - o13);
+      d15[x] = mask * (e15 + o15);
+      d16[x] = mask * (e15 - o15);
+      d17[x] = mask * (e17 + o17);
+      d18[x] = mask * (e17 - o17);
     }
+    return static_cast<int>(!(u2_max <= vmax2) || !std::isfinite(rho_sum));
   };
   std::ptrdiff_t const items = nz * chunks;
   if (omp_get_max_threads() > 1) {
@@ -283,19 +282,17 @@ template <bool ForceField> void LBFluid::stream_collide() {
     for (std::ptrdiff_t item = 0; item < items; ++item)
       unstable |= update(item);
   }
+  return unstable != 0;
+}
+
+void LBFluid::step() {
+  bool const unstable = m_force_active ? stream_collide<true>() : stream_collide<false>();
   m_reversed = !m_reversed;
   m_force_active = false;
   refresh_derived_slots(true);
   ++m_steps;
-  if (unstable)
+  if (unstable) // the state is complete: the error describes the state after the step
     check_stability();
-}
-
-void LBFluid::step() {
-  if (m_force_active)
-    stream_collide<true>();
-  else
-    stream_collide<false>();
 }
 
 void LBFluid::run(long long n) {
@@ -949,7 +946,7 @@ Vector3d LBFluid::total_momentum() const {
   return p * m_params.agrid / m_params.tau;
 }
 
-template void LBFluid::stream_collide<true>();
-template void LBFluid::stream_collide<false>();
+template bool LBFluid::stream_collide<true>();
+template bool LBFluid::stream_collide<false>();
 
 } // namespace cellflow::lb

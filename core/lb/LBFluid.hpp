@@ -144,7 +144,9 @@ public:
   Vector3d node_position(Vector3i const &node) const;
 
 private:
-  template <bool ForceField> void stream_collide();
+  /// The kernel (one step of every node); true if a fluid node broke the
+  /// limits of check_stability().
+  template <bool ForceField> bool stream_collide();
   /// Reversed state: the periodic images into the ghost slots that are read.
   void fill_ghosts();
   /// After a step from a reversed state: the ghost slots written into their images.
