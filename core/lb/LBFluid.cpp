@@ -192,18 +192,20 @@ template <bool ForceField> bool LBFluid::stream_collide() {
                    n6 = r6[x], n7 = r7[x], n8 = r8[x], n9 = r9[x], n10 = r10[x], n11 = r11[x],
                    n12 = r12[x], n13 = r13[x], n14 = r14[x], n15 = r15[x], n16 = r16[x],
                    n17 = r17[x], n18 = r18[x];
-      // moments of the deviations n_i - w_i rho_0
-      double const rho_dev = n0 + n1 + n2 + n3 + n4 + n5 + n6 + n7 + n8 + n9 + n10 + n11 + n12 +
-                             n13 + n14 + n15 + n16 + n17 + n18;
-      double const jx = (n1 - n2) + (n7 - n8) + (n9 - n10) + (n11 - n12) + (n13 - n14);
-      double const jy = (n3 - n4) + (n7 - n8) - (n9 - n10) + (n15 - n16) + (n17 - n18);
-      double const jz = (n5 - n6) + (n11 - n12) - (n13 - n14) + (n15 - n16) - (n17 - n18);
-      double const pxx = n1 + n2 + n7 + n8 + n9 + n10 + n11 + n12 + n13 + n14;
-      double const pyy = n3 + n4 + n7 + n8 + n9 + n10 + n15 + n16 + n17 + n18;
-      double const pzz = n5 + n6 + n11 + n12 + n13 + n14 + n15 + n16 + n17 + n18;
-      double const pxy = (n7 + n8) - (n9 + n10);
-      double const pxz = (n11 + n12) - (n13 + n14);
-      double const pyz = (n15 + n16) - (n17 + n18);
+      // moments of the deviations n_i - w_i rho_0, from the sums and
+      // differences of opposite pairs (each used by several moments)
+      double const s1 = n1 + n2, s3 = n3 + n4, s5 = n5 + n6, s7 = n7 + n8, s9 = n9 + n10,
+                   s11 = n11 + n12, s13 = n13 + n14, s15 = n15 + n16, s17 = n17 + n18;
+      double const m1 = n1 - n2, m3 = n3 - n4, m5 = n5 - n6, m7 = n7 - n8, m9 = n9 - n10,
+                   m11 = n11 - n12, m13 = n13 - n14, m15 = n15 - n16, m17 = n17 - n18;
+      double const pxx = s1 + s7 + s9 + s11 + s13;
+      double const pyy = s3 + s7 + s9 + s15 + s17;
+      double const pzz = s5 + s11 + s13 + s15 + s17;
+      double const rho_dev = n0 + pxx + s3 + s5 + s15 + s17;
+      double const jx = m1 + m7 + m9 + m11 + m13;
+      double const jy = m3 + m7 - m9 + m15 + m17;
+      double const jz = m5 + m11 - m13 + m15 - m17;
+      double const pxy = s7 - s9, pxz = s11 - s13, pyz = s15 - s17;
 
       double Fx = ex, Fy = ey, Fz = ez;
       if constexpr (ForceField) {
@@ -243,12 +245,15 @@ template <bool ForceField> bool LBFluid::stream_collide() {
       double const e1 = w1 * (a + 4.5 * sxx), o1 = (3. * w1) * jpx;
       double const e3 = w1 * (a + 4.5 * syy), o3 = (3. * w1) * jpy;
       double const e5 = w1 * (a + 4.5 * szz), o5 = (3. * w1) * jpz;
-      double const e7 = w2 * (a + 4.5 * (sxx + syy + 2. * sxy)), o7 = (3. * w2) * (jpx + jpy);
-      double const e9 = w2 * (a + 4.5 * (sxx + syy - 2. * sxy)), o9 = (3. * w2) * (jpx - jpy);
-      double const e11 = w2 * (a + 4.5 * (sxx + szz + 2. * sxz)), o11 = (3. * w2) * (jpx + jpz);
-      double const e13 = w2 * (a + 4.5 * (sxx + szz - 2. * sxz)), o13 = (3. * w2) * (jpx - jpz);
-      double const e15 = w2 * (a + 4.5 * (syy + szz + 2. * syz)), o15 = (3. * w2) * (jpy + jpz);
-      double const e17 = w2 * (a + 4.5 * (syy + szz - 2. * syz)), o17 = (3. * w2) * (jpy - jpz);
+      // diagonal pairs: w2 (a + 4.5 (s_aa + s_bb) +- 9 s_ab)
+      double const txy = a + 4.5 * (sxx + syy), txz = a + 4.5 * (sxx + szz),
+                   tyz = a + 4.5 * (syy + szz);
+      double const e7 = w2 * (txy + 9. * sxy), o7 = (3. * w2) * (jpx + jpy);
+      double const e9 = w2 * (txy - 9. * sxy), o9 = (3. * w2) * (jpx - jpy);
+      double const e11 = w2 * (txz + 9. * sxz), o11 = (3. * w2) * (jpx + jpz);
+      double const e13 = w2 * (txz - 9. * sxz), o13 = (3. * w2) * (jpx - jpz);
+      double const e15 = w2 * (tyz + 9. * syz), o15 = (3. * w2) * (jpy + jpz);
+      double const e17 = w2 * (tyz - 9. * syz), o17 = (3. * w2) * (jpy - jpz);
       // solid (and ghost) nodes are kept at rest (mask 0); the slots that
       // matter are rewritten by the halo exchange and the boundary links
       d0[x] = mask * (w0 * a);

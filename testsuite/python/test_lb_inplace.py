@@ -95,10 +95,10 @@ def test_coupling_sees_the_same_fluid_on_both_layouts(steps):
 def test_version_1_checkpoint_loads_and_continues():
     # Written by the two-grid build (testsuite/data/make_checkpoint_v1.py):
     # a coupled fluid between a moving and a fixed wall after 13 steps, and
-    # its state 7 steps later. The fluid alone continues bit for bit (the LB
-    # arithmetic is unchanged); the coupling now sums its interpolation in
-    # another order, which moves the last bits: agreement to 1e-12 of the
-    # largest value.
+    # its state 7 steps later. The kernel now sums the moments, and the
+    # coupling its interpolation, in another order, which moves the last bits:
+    # agreement to 1e-12 of the largest value (a wrong layout would be off by
+    # the populations themselves, ~1e-2).
     path = os.path.join(DATA, "checkpoint_v1.h5")
     s = checkpoint.load(path)
     s.integrator.run(7)
