@@ -11,7 +11,8 @@ between two particles or from a particle to the shape's surface. Nodes of
 the same cell never interact through these (their membrane keeps them
 apart). A particle that gets inside a constraint or closer than ``offset`` to
 another stops the run with a :class:`cellflow.SimulationError` (cells never
-cross silently).
+cross silently). Pairs are found with a Verlet list: see
+``system.cell_system.skin``.
 """
 
 import numpy as np
