@@ -174,8 +174,5 @@ def stable_node_mass(friction, time_step, density, agrid, scheme="espresso", lim
     args = [_positive("stable_node_mass", name, value) for name, value in
             (("friction", friction), ("time_step", time_step), ("density", density),
              ("agrid", agrid), ("limit", limit))]
-    if scheme not in ("espresso", "consistent"):
-        raise ParameterError(f"stable_node_mass: 'scheme' must be 'espresso' or 'consistent' "
-                             f"(got {scheme!r})")
     xi, dt, rho, a, lim = args
-    return _cellflow.coupling_min_stable_mass(xi, dt, rho * a ** 3, scheme, lim)
+    return _cellflow.coupling_min_stable_mass(xi, dt, rho * a ** 3, str(scheme), lim)
