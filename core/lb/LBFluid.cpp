@@ -143,9 +143,10 @@ template <bool ForceField> bool LBFluid::stream_collide() {
     std::ptrdiff_t const chunk = item % chunks;
     std::ptrdiff_t const begin = m_block.index(0, 1, z) + chunk * chunk_nodes;
     std::ptrdiff_t const len = std::min(chunk_nodes, plane_len - chunk * chunk_nodes);
-    double *__restrict fx = force + begin;
-    double *__restrict fy = force + stride + begin;
-    double *__restrict fz = force + 2 * stride + begin;
+    // the force field exists (and is read) only with ForceField
+    double *__restrict fx = ForceField ? force + begin : nullptr;
+    double *__restrict fy = ForceField ? force + stride + begin : nullptr;
+    double *__restrict fz = ForceField ? force + 2 * stride + begin : nullptr;
     double const *__restrict fl = fluid + begin;
     double const *r0 = in[0] + begin;
     double const *r1 = in[1] + begin;
@@ -669,9 +670,10 @@ void LBFluid::build_stencils(std::vector<Vector3d> const &pos) {
   std::int32_t *index = m_new_index.data();
   double *weight = st.weight.data();
   double *total_out = m_stencil_total.data();
+  double const *xs = pos.data()->data(); // a Vector3d is three contiguous doubles
   parallel_for_simd(n, [=](int p) {
-    double const s0 = pos[p][0] * inv_agrid - 0.5, s1 = pos[p][1] * inv_agrid - 0.5,
-                 s2 = pos[p][2] * inv_agrid - 0.5;
+    double const s0 = xs[3 * p] * inv_agrid - 0.5, s1 = xs[3 * p + 1] * inv_agrid - 0.5,
+                 s2 = xs[3 * p + 2] * inv_agrid - 0.5;
     double const f0 = std::floor(s0), f1 = std::floor(s1), f2 = std::floor(s2);
     // periodic image of the lower node (the ghost layer shifts indices by 1)
     int b0 = static_cast<int>(f0 - nx * std::floor(f0 / nx));
@@ -732,12 +734,15 @@ void LBFluid::number_stencil_nodes() {
   if (m_node_slot.empty()) // allocated by the first coupled particle
     m_node_slot.assign(static_cast<std::size_t>(m_block.size), -1);
   int *node_slot = m_node_slot.data();
-  int const threads = run_parallel(entries / 8) ? omp_get_max_threads() : 1;
+  // The work is cut into `parts` contiguous, ordered pieces (of the marked
+  // lattice range, or of the entries); each parallel loop below runs over the
+  // parts, and the serial steps in between allocate and add up, so that the
+  // numbering and the order of the entries are those of one serial pass
+  // whatever the number of threads (and no allocation happens in a region).
+  int const parts = run_parallel(entries / 8) ? omp_get_max_threads() : 1;
   constexpr int touched = -2;
   std::int32_t lo = std::numeric_limits<std::int32_t>::max(), hi = -1;
-#pragma omp parallel for schedule(static) reduction(min                                            \
-                                                    : lo) reduction(max                            \
-                                                                    : hi) num_threads(threads)
+#pragma omp parallel for schedule(static) reduction(min : lo) reduction(max : hi) num_threads(parts)
   for (std::ptrdiff_t e = 0; e < entries; ++e)
     if (mask[index[e]] != 0.) {
 #pragma omp atomic write
@@ -745,77 +750,67 @@ void LBFluid::number_stencil_nodes() {
       lo = std::min(lo, index[e]);
       hi = std::max(hi, index[e]);
     }
-  // Every thread takes a contiguous part of the marked range and of the
-  // entries, in order, so that the numbering and the order of the entries are
-  // those of a serial pass whatever the number of threads.
-  std::vector<int> &part = m_part_offsets;
-  std::vector<int> &offsets = m_slot_offsets;
-  int slots = 0;
-#pragma omp parallel num_threads(threads)
-  {
-    int const t = omp_get_thread_num(), nt = omp_get_num_threads();
-    auto const share = [&](std::ptrdiff_t begin, std::ptrdiff_t end, int k) {
-      return begin + (end - begin) * k / nt;
-    };
-#pragma omp single
-    part.assign(static_cast<std::size_t>(nt) + 1, 0);
-    // number the marked nodes in lattice order
-    std::ptrdiff_t const from = share(lo, hi + 1, t), to = share(lo, hi + 1, t + 1);
+  auto const share = [parts](std::ptrdiff_t begin, std::ptrdiff_t end, int k) {
+    return begin + (end - begin) * k / parts;
+  };
+  // number the marked nodes in lattice order: count per part, then number
+  std::vector<int> &first_slot = m_part_offsets;
+  first_slot.assign(static_cast<std::size_t>(parts) + 1, 0);
+#pragma omp parallel for schedule(static) num_threads(parts)
+  for (int t = 0; t < parts; ++t) {
     int count = 0;
-    for (std::ptrdiff_t idx = from; idx < to; ++idx)
+    for (std::ptrdiff_t idx = share(lo, hi + 1, t); idx < share(lo, hi + 1, t + 1); ++idx)
       count += node_slot[idx] == touched;
-    part[t + 1] = count;
-#pragma omp barrier
-#pragma omp single
-    {
-      for (int k = 0; k < nt; ++k)
-        part[k + 1] += part[k];
-      slots = part[nt];
-      st.node.resize(static_cast<std::size_t>(slots));
-      offsets.assign(static_cast<std::size_t>(nt) * slots, 0);
-    }
-    int slot = part[t];
-    for (std::ptrdiff_t idx = from; idx < to; ++idx)
+    first_slot[t + 1] = count;
+  }
+  for (int t = 0; t < parts; ++t)
+    first_slot[t + 1] += first_slot[t];
+  int const slots = first_slot[parts];
+  st.node.resize(static_cast<std::size_t>(slots));
+  std::vector<int> &offsets = m_slot_offsets; // per part and slot: count, then fill position
+  offsets.assign(static_cast<std::size_t>(parts) * slots, 0);
+  // slots of the entries (boundary entries: the extra slot past the last),
+  // and the number per slot in each part of the entries
+#pragma omp parallel for schedule(static) num_threads(parts)
+  for (int t = 0; t < parts; ++t) {
+    int slot = first_slot[t];
+    for (std::ptrdiff_t idx = share(lo, hi + 1, t); idx < share(lo, hi + 1, t + 1); ++idx)
       if (node_slot[idx] == touched) {
         node_slot[idx] = slot;
         st.node[slot++] = static_cast<std::int32_t>(idx);
       }
-#pragma omp barrier
-    // slots of the entries (boundary entries: the extra slot past the last),
-    // and the number per slot in this thread's part of the entries
-    std::ptrdiff_t const e0 = share(0, entries, t), e1 = share(0, entries, t + 1);
+  }
+#pragma omp parallel for schedule(static) num_threads(parts)
+  for (int t = 0; t < parts; ++t) {
     int *count_of = offsets.data() + static_cast<std::ptrdiff_t>(t) * slots;
-    for (std::ptrdiff_t e = e0; e < e1; ++e) {
+    for (std::ptrdiff_t e = share(0, entries, t); e < share(0, entries, t + 1); ++e) {
       st.slot[e] = mask[index[e]] != 0. ? node_slot[index[e]] : slots;
       if (st.slot[e] < slots)
         ++count_of[st.slot[e]];
     }
-#pragma omp barrier
-#pragma omp single
-    {
-      // where each slot's entries start, and each thread's share of them
-      st.first.resize(static_cast<std::size_t>(slots) + 1);
-      int running = 0;
-      for (int sl = 0; sl < slots; ++sl) {
-        st.first[sl] = running;
-        for (int k = 0; k < nt; ++k) {
-          int &c = offsets[static_cast<std::ptrdiff_t>(k) * slots + sl];
-          int const n = c;
-          c = running;
-          running += n;
-        }
-      }
-      st.first[slots] = running;
-      st.entries.resize(static_cast<std::size_t>(running));
-    }
-    for (std::ptrdiff_t e = e0; e < e1; ++e)
-      if (st.slot[e] < slots)
-        st.entries[count_of[st.slot[e]]++] = static_cast<int>(e);
-#pragma omp barrier
-#pragma omp for schedule(static)
-    for (int sl = 0; sl < slots; ++sl)
-      node_slot[st.node[sl]] = -1;
   }
+  // where each slot's entries start, and each part's share of them
+  st.first.resize(static_cast<std::size_t>(slots) + 1);
+  int running = 0;
+  for (int sl = 0; sl < slots; ++sl) {
+    st.first[sl] = running;
+    for (int t = 0; t < parts; ++t) {
+      int &c = offsets[static_cast<std::ptrdiff_t>(t) * slots + sl];
+      int const n = c;
+      c = running;
+      running += n;
+    }
+  }
+  st.first[slots] = running;
+  st.entries.resize(static_cast<std::size_t>(running));
+#pragma omp parallel for schedule(static) num_threads(parts)
+  for (int t = 0; t < parts; ++t) {
+    int *fill = offsets.data() + static_cast<std::ptrdiff_t>(t) * slots;
+    for (std::ptrdiff_t e = share(0, entries, t); e < share(0, entries, t + 1); ++e)
+      if (st.slot[e] < slots)
+        st.entries[fill[st.slot[e]]++] = static_cast<int>(e);
+  }
+  parallel_for(slots, [&](int sl) { node_slot[st.node[sl]] = -1; });
 }
 
 void LBFluid::interpolate_velocities(std::vector<Vector3d> const &pos, bool half_force,
@@ -857,6 +852,8 @@ void LBFluid::interpolate_velocities(std::vector<Vector3d> const &pos, bool half
 void LBFluid::spread_forces(std::vector<Vector3d> const &pos, std::vector<Vector3d> const &forces) {
   require(forces.size() == pos.size(), "LBFluid.spread_forces", "forces", "one per position",
           forces.size());
+  if (pos.empty())
+    return;
   if (!(m_stencils.valid && m_stencils.pos == pos))
     build_stencils(pos);
   Stencils const &st = m_stencils;

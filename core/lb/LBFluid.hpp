@@ -61,8 +61,9 @@ public:
   long long steps() const { return m_steps; }
 
   /// Advance the fluid by one LB time step tau.
-  /// @throws SimulationError (state kept) if a fluid node has NaN or exceeds
-  ///         max_lattice_velocity.
+  /// @throws SimulationError if a fluid node has NaN or exceeds
+  ///         max_lattice_velocity; the step is complete (and counted), so the
+  ///         state is the one after it and can be inspected.
   void step();
   /// Advance by @p n steps (the time loop stays in C++).
   void run(long long n);
@@ -170,7 +171,7 @@ private:
   /// The coupling stencils of one set of positions: particle p touches lattice
   /// node index[8p + k] with weight[8p + k] (renormalised over the fluid nodes,
   /// 0 for a boundary node). The fluid nodes touched are numbered by slot, in
-  /// lattice order: slot[8p + k] (node.size() for weight 0), node[s] its
+  /// lattice order: slot[8p + k] (node.size() for a boundary node), node[s] its
   /// lattice index, and the stencil entries of slot s are
   /// entries[first[s] .. first[s + 1]), in particle order.
   struct Stencils {

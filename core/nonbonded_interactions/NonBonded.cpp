@@ -267,7 +267,8 @@ void NonBondedInteractions::add_forces(Particles &p, Vector3d const &box) {
       Vector3d dist = p.pos[overlapping] - p.pos[j];
       for (int d = 0; d < 3; ++d)
         dist[d] -= box[d] * std::round(dist[d] / box[d]);
-      double const d = dist.norm() - table(p.type[overlapping], p.type[j])->offset;
+      auto const *ia = table(p.type[overlapping], p.type[j]);
+      double const d = ia ? dist.norm() - ia->offset : 1.;
       if (d <= 0.)
         overlap("overlaps particle", overlapping, p.cell[overlapping], j, d);
     }

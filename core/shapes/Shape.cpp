@@ -20,7 +20,10 @@ void check_finite(char const *object, char const *param, Vector3d const &v) {
 } // namespace
 
 double Shape::distance_and_normal(Vector3d const &pos, Vector3d &normal) const {
-  double const h = 1e-7 * std::max(1., pos.cwiseAbs().maxCoeff());
+  // a step relative to the coordinates, so that any unit system works
+  double const dist = distance(pos);
+  double const scale = std::max(pos.cwiseAbs().maxCoeff(), std::abs(dist));
+  double const h = 1e-7 * (scale > 0. ? scale : 1.);
   Vector3d g;
   for (int d = 0; d < 3; ++d) {
     Vector3d dx = Vector3d::Zero();
@@ -29,7 +32,7 @@ double Shape::distance_and_normal(Vector3d const &pos, Vector3d &normal) const {
   }
   double const norm = g.norm();
   normal = norm > 0. ? Vector3d(g / norm) : Vector3d::Zero();
-  return distance(pos);
+  return dist;
 }
 
 Wall::Wall(Vector3d const &normal, double dist) : m_dist(dist) {
