@@ -112,14 +112,16 @@ template <bool ForceField> bool LBFluid::stream_collide() {
   // to slot i of its downstream one; from a natural state it reads slot i and
   // writes slot opp(i) of its own. Either way a node reads and writes the
   // same 19 slots, which no other node touches.
-  std::array<double const *, Q> in;
-  std::array<double *, Q> out;
+  // The slot a node writes for direction i is the slot it read for opp(i):
+  // in a reversed state array_i + shift_i (pushed downstream, where the
+  // neighbour's opp(i) came from), in a natural state array_opp(i). So the
+  // kernel needs 19 pointers, not 38 (fewer registers to spill).
+  std::array<double *, Q> slots;
   std::ptrdiff_t const stride = m_block.size;
   for (int i = 0; i < Q; ++i) {
     double *const array_i = m_pop.data() + i * stride;
     double *const array_opp = m_pop.data() + opposite[i] * stride;
-    in[i] = m_reversed ? array_opp - m_shift[i] : array_i;
-    out[i] = m_reversed ? array_i + m_shift[i] : array_opp;
+    slots[i] = m_reversed ? array_opp - m_shift[i] : array_i;
   }
   int const ny = m_block.n[1], nz = m_block.n[2];
   // The interior rows of one z plane, ghost x nodes included, are contiguous;
@@ -127,11 +129,20 @@ template <bool ForceField> bool LBFluid::stream_collide() {
   // overwritten by fill_ghosts()/fold_ghosts() and the boundary links.
   std::ptrdiff_t const plane_len = static_cast<std::ptrdiff_t>(ny) * m_block.padded[0];
   std::ptrdiff_t const chunks = (plane_len + chunk_nodes - 1) / chunk_nodes;
-  double const gs = m_gamma_shear, gb = m_gamma_bulk;
-  double const as = 1. + gs, dg3 = (gb - gs) / 3.;
-  double const rho0 = m_rho0_lu;
-  double const ex = m_ext_force_lu[0], ey = m_ext_force_lu[1], ez = m_ext_force_lu[2];
-  double const vmax2 = m_params.max_lattice_velocity * m_params.max_lattice_velocity;
+  // the coefficients of the collision, copied into locals of each work item
+  // below: the compiler cannot keep a captured variable in a register, since
+  // the stores through d0..d18 might alias it
+  struct Coefficients {
+    double gs, as, dg3, rho0, ex, ey, ez, vmax2;
+  };
+  Coefficients const coefficients{m_gamma_shear,
+                                  1. + m_gamma_shear,
+                                  (m_gamma_bulk - m_gamma_shear) / 3.,
+                                  m_rho0_lu,
+                                  m_ext_force_lu[0],
+                                  m_ext_force_lu[1],
+                                  m_ext_force_lu[2],
+                                  m_params.max_lattice_velocity * m_params.max_lattice_velocity};
   double *__restrict force = m_force.data();
   double const *__restrict fluid = m_mask.data();
   constexpr double w0 = 1. / 3., w1 = 1. / 18., w2 = 1. / 36.;
@@ -139,6 +150,7 @@ template <bool ForceField> bool LBFluid::stream_collide() {
 
   // one work item: a contiguous run of one z plane; returns 1 if a node broke the limits
   auto const update = [&](std::ptrdiff_t item) -> int {
+    auto const [gs, as, dg3, rho0, ex, ey, ez, vmax2] = coefficients;
     int const z = 1 + static_cast<int>(item / chunks);
     std::ptrdiff_t const chunk = item % chunks;
     std::ptrdiff_t const begin = m_block.index(0, 1, z) + chunk * chunk_nodes;
@@ -148,51 +160,32 @@ template <bool ForceField> bool LBFluid::stream_collide() {
     double *__restrict fy = ForceField ? force + stride + begin : nullptr;
     double *__restrict fz = ForceField ? force + 2 * stride + begin : nullptr;
     double const *__restrict fl = fluid + begin;
-    double const *r0 = in[0] + begin;
-    double const *r1 = in[1] + begin;
-    double const *r2 = in[2] + begin;
-    double const *r3 = in[3] + begin;
-    double const *r4 = in[4] + begin;
-    double const *r5 = in[5] + begin;
-    double const *r6 = in[6] + begin;
-    double const *r7 = in[7] + begin;
-    double const *r8 = in[8] + begin;
-    double const *r9 = in[9] + begin;
-    double const *r10 = in[10] + begin;
-    double const *r11 = in[11] + begin;
-    double const *r12 = in[12] + begin;
-    double const *r13 = in[13] + begin;
-    double const *r14 = in[14] + begin;
-    double const *r15 = in[15] + begin;
-    double const *r16 = in[16] + begin;
-    double const *r17 = in[17] + begin;
-    double const *r18 = in[18] + begin;
-    double *d0 = out[0] + begin;
-    double *d1 = out[1] + begin;
-    double *d2 = out[2] + begin;
-    double *d3 = out[3] + begin;
-    double *d4 = out[4] + begin;
-    double *d5 = out[5] + begin;
-    double *d6 = out[6] + begin;
-    double *d7 = out[7] + begin;
-    double *d8 = out[8] + begin;
-    double *d9 = out[9] + begin;
-    double *d10 = out[10] + begin;
-    double *d11 = out[11] + begin;
-    double *d12 = out[12] + begin;
-    double *d13 = out[13] + begin;
-    double *d14 = out[14] + begin;
-    double *d15 = out[15] + begin;
-    double *d16 = out[16] + begin;
-    double *d17 = out[17] + begin;
-    double *d18 = out[18] + begin;
+    double *p0 = slots[0] + begin;
+    double *p1 = slots[1] + begin;
+    double *p2 = slots[2] + begin;
+    double *p3 = slots[3] + begin;
+    double *p4 = slots[4] + begin;
+    double *p5 = slots[5] + begin;
+    double *p6 = slots[6] + begin;
+    double *p7 = slots[7] + begin;
+    double *p8 = slots[8] + begin;
+    double *p9 = slots[9] + begin;
+    double *p10 = slots[10] + begin;
+    double *p11 = slots[11] + begin;
+    double *p12 = slots[12] + begin;
+    double *p13 = slots[13] + begin;
+    double *p14 = slots[14] + begin;
+    double *p15 = slots[15] + begin;
+    double *p16 = slots[16] + begin;
+    double *p17 = slots[17] + begin;
+    double *p18 = slots[18] + begin;
     double u2_max = 0., rho_sum = 0.;
 #pragma omp simd reduction(max : u2_max) reduction(+ : rho_sum)
     for (std::ptrdiff_t x = 0; x < len; ++x) {
-      double const n0 = r0[x], n1 = r1[x], n2 = r2[x], n3 = r3[x], n4 = r4[x], n5 = r5[x],
-                   n6 = r6[x], n7 = r7[x], n8 = r8[x], n9 = r9[x], n10 = r10[x], n11 = r11[x],
-                   n12 = r12[x], n13 = r13[x], n14 = r14[x], n15 = r15[x], n16 = r16[x],
-                   n17 = r17[x], n18 = r18[x];
+      double const n0 = p0[x], n1 = p1[x], n2 = p2[x], n3 = p3[x], n4 = p4[x], n5 = p5[x],
+                   n6 = p6[x], n7 = p7[x], n8 = p8[x], n9 = p9[x], n10 = p10[x], n11 = p11[x],
+                   n12 = p12[x], n13 = p13[x], n14 = p14[x], n15 = p15[x], n16 = p16[x],
+                   n17 = p17[x], n18 = p18[x];
       // moments of the deviations n_i - w_i rho_0, from the sums and
       // differences of opposite pairs (each used by several moments)
       double const s1 = n1 + n2, s3 = n3 + n4, s5 = n5 + n6, s7 = n7 + n8, s9 = n9 + n10,
@@ -257,25 +250,25 @@ template <bool ForceField> bool LBFluid::stream_collide() {
       double const e17 = w2 * (tyz - 9. * syz), o17 = (3. * w2) * (jpy - jpz);
       // solid (and ghost) nodes are kept at rest (mask 0); the slots that
       // matter are rewritten by the halo exchange and the boundary links
-      d0[x] = mask * (w0 * a);
-      d1[x] = mask * (e1 + o1);
-      d2[x] = mask * (e1 - o1);
-      d3[x] = mask * (e3 + o3);
-      d4[x] = mask * (e3 - o3);
-      d5[x] = mask * (e5 + o5);
-      d6[x] = mask * (e5 - o5);
-      d7[x] = mask * (e7 + o7);
-      d8[x] = mask * (e7 - o7);
-      d9[x] = mask * (e9 + o9);
-      d10[x] = mask * (e9 - o9);
-      d11[x] = mask * (e11 + o11);
-      d12[x] = mask * (e11 - o11);
-      d13[x] = mask * (e13 + o13);
-      d14[x] = mask * (e13 - o13);
-      d15[x] = mask * (e15 + o15);
-      d16[x] = mask * (e15 - o15);
-      d17[x] = mask * (e17 + o17);
-      d18[x] = mask * (e17 - o17);
+      p0[x] = mask * (w0 * a);
+      p2[x] = mask * (e1 + o1);
+      p1[x] = mask * (e1 - o1);
+      p4[x] = mask * (e3 + o3);
+      p3[x] = mask * (e3 - o3);
+      p6[x] = mask * (e5 + o5);
+      p5[x] = mask * (e5 - o5);
+      p8[x] = mask * (e7 + o7);
+      p7[x] = mask * (e7 - o7);
+      p10[x] = mask * (e9 + o9);
+      p9[x] = mask * (e9 - o9);
+      p12[x] = mask * (e11 + o11);
+      p11[x] = mask * (e11 - o11);
+      p14[x] = mask * (e13 + o13);
+      p13[x] = mask * (e13 - o13);
+      p16[x] = mask * (e15 + o15);
+      p15[x] = mask * (e15 - o15);
+      p18[x] = mask * (e17 + o17);
+      p17[x] = mask * (e17 - o17);
     }
     return static_cast<int>(!(u2_max <= vmax2) || !std::isfinite(rho_sum));
   };
