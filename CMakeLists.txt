@@ -46,8 +46,64 @@ add_subdirectory(core)
 add_subdirectory(script_interface)
 add_subdirectory(python)
 add_subdirectory(testsuite)
+add_subdirectory(doc)
 
-# The launcher, like ESPResSo's pypresso: ./build/cellflow script.py
+# The launcher, like ESPResSo's pypresso: ./build/cellflow script.py runs the
+# build tree; the installed bin/cellflow finds the installed package relative
+# to itself (so a relocated or extracted package works too).
+set(CELLFLOW_LAUNCHER_PYTHONPATH "${CMAKE_BINARY_DIR}/python")
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/maintainer/cellflow.in ${CMAKE_BINARY_DIR}/cellflow @ONLY
                FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE
                                 WORLD_READ WORLD_EXECUTE)
+
+# Installation (GNU layout): the Python package with its extension where
+# Debian's /usr/bin/python3 finds it for the prefix (/usr:
+# lib/python3/dist-packages, /usr/local and others: lib/python3.X/dist-packages),
+# the launcher in bin/, the samples and the documentation in share/.
+set(CMAKE_INSTALL_DOCDIR "share/doc/cellflow" CACHE PATH "Documentation (Debian: share/doc/<package>)")
+include(GNUInstallDirs)
+if(CMAKE_INSTALL_PREFIX STREQUAL "/usr")
+  set(CELLFLOW_DEFAULT_PYTHONDIR "lib/python3/dist-packages")
+else()
+  set(CELLFLOW_DEFAULT_PYTHONDIR
+      "lib/python${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}/dist-packages")
+endif()
+set(CELLFLOW_INSTALL_PYTHONDIR "${CELLFLOW_DEFAULT_PYTHONDIR}"
+    CACHE STRING "Where the cellflow package is installed, relative to the prefix")
+file(RELATIVE_PATH CELLFLOW_LAUNCHER_RELPATH "/prefix/${CMAKE_INSTALL_BINDIR}"
+     "/prefix/${CELLFLOW_INSTALL_PYTHONDIR}")
+set(CELLFLOW_LAUNCHER_PYTHONPATH "$(dirname \"$(readlink -f \"$0\")\")/${CELLFLOW_LAUNCHER_RELPATH}")
+configure_file(${CMAKE_CURRENT_SOURCE_DIR}/maintainer/cellflow.in
+               ${CMAKE_BINARY_DIR}/install/cellflow @ONLY)
+install(PROGRAMS ${CMAKE_BINARY_DIR}/install/cellflow DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/python/cellflow
+        DESTINATION ${CELLFLOW_INSTALL_PYTHONDIR} FILES_MATCHING PATTERN "*.py")
+install(TARGETS _cellflow LIBRARY DESTINATION ${CELLFLOW_INSTALL_PYTHONDIR}/cellflow)
+install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/samples/
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/cellflow/samples FILES_MATCHING PATTERN "*.py")
+install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/doc/ DESTINATION ${CMAKE_INSTALL_DOCDIR}
+        FILES_MATCHING PATTERN "*.md" PATTERN "*.png" PATTERN "*.dat" PATTERN "*.ipynb"
+        PATTERN "sphinx" EXCLUDE)
+# the HTML guide, if `cmake --build build --target doc` built it
+install(DIRECTORY ${CMAKE_BINARY_DIR}/doc/html DESTINATION ${CMAKE_INSTALL_DOCDIR} OPTIONAL)
+
+# A Debian package of the installed tree: `cpack -G DEB` in the build folder
+# (maintainer/build-deb.sh configures a portable /usr build for it). The
+# library dependencies come from dpkg-shlibdeps, the Python modules are named.
+set(CPACK_GENERATOR DEB)
+set(CPACK_PACKAGE_NAME cellflow)
+set(CPACK_PACKAGE_VENDOR "CellFlow developers")
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY
+    "Deformable cells in lattice-Boltzmann flow (object-in-fluid membranes, friction coupling)")
+set(CPACK_PACKAGE_CONTACT "CellFlow developers <cellflow@localhost>")
+set(CPACK_PACKAGING_INSTALL_PREFIX "${CMAKE_INSTALL_PREFIX}")
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_DEBIAN_PACKAGE_SECTION science)
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+# the extension module is built for this interpreter's minor version
+math(EXPR CELLFLOW_PYTHON_NEXT_MINOR "${Python_VERSION_MINOR} + 1")
+set(CPACK_DEBIAN_PACKAGE_DEPENDS
+    "python3 (>= ${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}), python3 (<< ${Python_VERSION_MAJOR}.${CELLFLOW_PYTHON_NEXT_MINOR}), python3-numpy, python3-scipy, python3-h5py")
+set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "python3-matplotlib, python3-vtk9")
+include(CPack)

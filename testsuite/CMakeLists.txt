@@ -37,3 +37,11 @@ foreach(test ${CELLFLOW_ESPRESSO_TESTS})
     ENVIRONMENT "OMP_NUM_THREADS=1;CELLFLOW_SOURCE_DIR=${CMAKE_SOURCE_DIR}"
     SKIP_RETURN_CODE 77 LABELS espresso)
 endforeach()
+
+# `cmake --install` into a temporary prefix, and a sample run from there.
+add_test(NAME install_prefix
+         COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider
+                 ${CMAKE_CURRENT_SOURCE_DIR}/install/test_install.py)
+set_tests_properties(install_prefix PROPERTIES
+  ENVIRONMENT "CELLFLOW_BUILD_DIR=${CMAKE_BINARY_DIR};CELLFLOW_SOURCE_DIR=${CMAKE_SOURCE_DIR}"
+  LABELS install)

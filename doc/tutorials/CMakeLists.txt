@@ -1,0 +1,1 @@
+# Tutorials: each notebook is executed as a test (shortened, see the notebooks).
