@@ -18,6 +18,22 @@ from ._params import ParameterError
 from . import lb, shapes, units, oif, friction, calibration, io, checkpoint
 from .system import System
 
+# The extension registers these two without a docstring.
+SimulationError.__doc__ = """A run cannot go on (a ``RuntimeError``).
+
+Raised during ``system.integrator.run`` when the fluid becomes unstable (a
+node faster than ``max_lattice_velocity``, or a non-positive density), a
+position or force becomes non-finite, a particle gets through the soft-sphere
+repulsion of a constraint or another cell, or a coupled particle has no fluid
+node around it. The message names the particle or node and the step."""
+StabilityError.__doc__ = """The explicit time step is unstable (a ``ValueError``).
+
+Checked when a run starts and every ``system.stability_check_interval``
+steps: the friction step of each particle (Langevin thermostat or LB
+coupling) and the membrane modes of each cell (see :mod:`cellflow.stability`).
+The message says what is too large and which node mass or time step would be
+stable."""
+
 __all__ = ["System", "lb", "shapes", "units", "oif", "friction", "calibration", "io", "checkpoint", "SimulationError",
            "StabilityError", "ParameterError"]
 __version__ = "0.1.0"

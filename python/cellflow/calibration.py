@@ -93,6 +93,7 @@ class FrictionSetup:
         return c
 
     def n_nodes(self):
+        """Number of nodes of the mesh."""
         return len(self.mesh[0])
 
     def stable_node_mass(self, friction, limit=1.2):
@@ -164,6 +165,7 @@ class ExperimentResult:
 
     @property
     def relative_error(self):
+        """(value - target) / target."""
         return (self.value - self.target) / self.target
 
 
@@ -262,12 +264,19 @@ def balancing_force(setup, velocity=0.01, friction=1.82, max_time=3000.0, sample
 
 @dataclass
 class CalibrationResult:
+    """The outcome of :func:`calibrate_friction`.
+
+    friction: the calibrated xi (the best one tried if not converged, ``nan``
+    if no bracket was found); converged: whether the relative error fell below
+    the tolerance; history: the :class:`ExperimentResult` of every xi tried,
+    in order."""
     experiment: str
     friction: float
     converged: bool
     history: list  # ExperimentResult per evaluated xi, in order
 
     def table(self):
+        """One row per xi tried: (xi, value, target, relative error)."""
         return [(r.friction, r.value, r.target, r.relative_error) for r in self.history]
 
 
@@ -278,7 +287,7 @@ def calibrate_friction(setup, experiment="terminal_velocity", bracket=(1.0, 3.5)
     The terminal velocity falls and the balancing force grows with xi, so the
     relative error changes sign across the solution: bracket it (the bracket is
     widened by factors of 2 if needed), then Illinois false position on
-    log(xi) until |relative error| < ``tol``. ``kwargs`` go to the experiment
+    log(xi) until ``|relative error| < tol``. ``kwargs`` go to the experiment
     (force=, velocity=, max_time=, ...). Returns a :class:`CalibrationResult`
     with every evaluation.
 

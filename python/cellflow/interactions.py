@@ -22,11 +22,17 @@ from .shapes import Shape
 
 
 class SoftSphere:
+    """The soft-sphere repulsion of one pair of particle types:
+    ``system.non_bonded_inter[t1, t2].soft_sphere``."""
+
     def __init__(self, system, types):
         self._system = system
         self._types = types
 
     def set_params(self, **kwargs):
+        """Set V(d) = a d^-n for 0 < d < cutoff, d = r - offset: ``a``
+        (energy x length^n), ``n``, ``cutoff`` (length) and optionally
+        ``offset`` (length, default 0)."""
         p = parse("SoftSphere", kwargs, required=("a", "n", "cutoff"), optional={"offset": 0.0})
         self._system._core.set_soft_sphere(*self._types,
                                            *(real("SoftSphere", k, p[k])
@@ -77,6 +83,9 @@ class Constraints:
         self._list = []
 
     def add(self, **kwargs):
+        """Add a constraint: ``shape`` (a :mod:`cellflow.shapes` shape) repels
+        the particles through the soft-sphere interaction of the pair
+        (particle's type, ``particle_type``). Returns the :class:`Constraint`."""
         p = parse("constraints.add", kwargs, required=("shape", "particle_type"))
         if not isinstance(p["shape"], Shape):
             raise ParameterError(f"constraints.add: 'shape' must be a cellflow.shapes shape "

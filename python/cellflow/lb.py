@@ -1,8 +1,6 @@
 """The D3Q19 lattice-Boltzmann fluid.
 
-Scheme
-------
-MRT collision in the mode basis of ESPResSo 4.x (Dünweg, Schiller & Ladd,
+Scheme: MRT collision in the mode basis of ESPResSo 4.x (Dünweg, Schiller & Ladd,
 Phys. Rev. E 76, 036704, 2007), which the paper's friction values were
 calibrated on:
 
@@ -76,14 +74,17 @@ class LBFluid:
     agrid = property(lambda self: self._params.agrid, doc="lattice spacing")
     tau = property(lambda self: self._params.tau, doc="LB time step")
     density = property(lambda self: self._params.density, doc="reference mass density")
-    kinematic_viscosity = property(lambda self: self._params.kinematic_viscosity)
-    dynamic_viscosity = property(lambda self: self._params.density * self._params.kinematic_viscosity)
+    kinematic_viscosity = property(lambda self: self._params.kinematic_viscosity,
+                                   doc="kinematic viscosity (length**2/time)")
+    dynamic_viscosity = property(lambda self: self._params.density * self._params.kinematic_viscosity,
+                                 doc="dynamic viscosity, ``density * kinematic_viscosity``")
     gamma_shear = property(lambda self: self._params.gamma_shear,
                            doc="shear relaxation factor 1 - 2/(6 nu_lu + 1)")
     gamma_bulk = property(lambda self: self._params.gamma_bulk, doc="bulk relaxation factor")
 
     @property
     def ext_force_density(self):
+        """Uniform body force per volume (3,); it can be changed at any time."""
         if self._core is None:
             return np.array(self._params.ext_force_density)
         return np.array(self._core.ext_force_density())
@@ -125,6 +126,7 @@ class LBFluid:
         return self.add(LBBoundary(shape=shape, velocity=velocity))
 
     def add(self, boundary):
+        """Add an :class:`LBBoundary` (one that is not part of a fluid yet) and return it."""
         if not isinstance(boundary, LBBoundary):
             raise ValueError(f"LBFluid.add: expected an LBBoundary (got {boundary!r})")
         if boundary._fluid is not None:
@@ -135,6 +137,7 @@ class LBFluid:
         return boundary
 
     def clear_boundaries(self):
+        """Remove all boundaries: every node is fluid again."""
         for b in self._boundaries:
             b._fluid = None
         self._boundaries = []
@@ -143,6 +146,7 @@ class LBFluid:
 
     @property
     def boundaries(self):
+        """The boundaries (a tuple of :class:`LBBoundary`), in the order they were added."""
         return tuple(self._boundaries)
 
     # -- whole-fluid quantities --------------------------------------------
@@ -221,6 +225,9 @@ class LBSlice:
 
     @property
     def velocity(self):
+        """Fluid velocity of the nodes (..., 3): (sum_i n_i c_i + F/2) / rho, the
+        wall velocity on boundary nodes. Assigning sets the nodes to the
+        equilibrium of the new velocity at their current density."""
         return self._shape(self._core.velocity(*self._idx), 3)
 
     @velocity.setter
@@ -233,6 +240,8 @@ class LBSlice:
 
     @property
     def density(self):
+        """Mass density of the nodes. Assigning sets the nodes to the
+        equilibrium of the new density at their current velocity."""
         return self._shape(self._core.density(*self._idx), 1)
 
     @density.setter
@@ -245,6 +254,9 @@ class LBSlice:
 
     @property
     def population(self):
+        """The 19 pre-collision populations of the nodes (..., 19) in density
+        units (they sum to the density), in ESPResSo's order of the
+        velocities. Assigning sets them as given."""
         return self._shape(self._core.population(*self._idx), 19)
 
     @population.setter
@@ -256,6 +268,7 @@ class LBSlice:
 
     @property
     def is_boundary(self):
+        """True for solid (boundary) nodes."""
         return self._shape(self._core.is_boundary(*self._idx), 1).astype(bool)
 
 
@@ -294,6 +307,7 @@ class LBBoundary:
         self._fluid = core
 
     def get_force(self):
+        """Force (3,) the fluid exerted on the boundary during the last LB step."""
         if self._fluid is None:
             raise RuntimeError("LBBoundary: not part of a fluid attached to a system")
         return np.array(self._fluid.boundary_force(self._index))

@@ -62,6 +62,7 @@ class ParticleSlice:
 
     @property
     def id(self):
+        """Particle ids (n,)."""
         return np.array(self._ids, dtype=int)
 
     def __len__(self):
@@ -93,6 +94,7 @@ class ParticleSlice:
 
     @property
     def mass(self):
+        """Masses (n,); assign one number or n of them."""
         return np.array(self._core().get_mass(self._ids))
 
     @mass.setter
@@ -101,6 +103,8 @@ class ParticleSlice:
 
     @property
     def type(self):
+        """Particle types (n,), integers >= 0; they select the interactions and
+        the per-type LB friction. Assign one integer or n of them."""
         return np.array(self._core().get_int(self._ids, "type"), dtype=int)
 
     @type.setter
@@ -119,6 +123,8 @@ class ParticleSlice:
 
     @property
     def cell(self):
+        """Id of the cell each particle belongs to (n,), -1 for free particles
+        (read-only)."""
         return np.array(self._core().get_int(self._ids, "cell"), dtype=int)
 
 
@@ -169,6 +175,7 @@ class ParticleList:
         return new
 
     def all(self):
+        """All particles, as a :class:`ParticleSlice`."""
         return ParticleSlice(self._system, range(len(self)))
 
     def clear(self):
@@ -185,6 +192,8 @@ class ParticleList:
         self._system._stability = (None, None)
 
     def by_ids(self, ids):
+        """The particles with the given ids (an integer or a sequence), as a
+        :class:`ParticleSlice` in that order."""
         ids = np.atleast_1d(np.asarray(ids))
         if ids.ndim != 1 or (ids.size and ids.dtype.kind not in "iu"):
             raise ParameterError(f"Particles.by_ids: 'ids' must be integers (got {ids!r})")

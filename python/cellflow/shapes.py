@@ -17,9 +17,12 @@ class Shape:
     _core = None
 
     def distance(self, pos):
+        """Signed distance from ``pos`` (3 floats) to the surface: > 0 outside,
+        where the fluid is; <= 0 inside the solid."""
         return self._core.distance(vector3(type(self).__name__, "pos", pos))
 
     def is_inside(self, pos):
+        """Whether ``pos`` is in the solid (``distance(pos) <= 0``)."""
         return self._core.is_inside(vector3(type(self).__name__, "pos", pos))
 
     def __repr__(self):

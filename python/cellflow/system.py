@@ -76,10 +76,14 @@ class System:
 
     @property
     def box_l(self):
+        """Box lengths (3,), fixed when the system is made."""
         return np.array(self._core.box_l)
 
     @property
     def time_step(self):
+        """Integrator time step. It may change between runs; with a fluid, the
+        fluid's ``tau`` must stay a multiple of it (otherwise ``ValueError``,
+        and the old step is kept)."""
         return self._core.time_step
 
     @time_step.setter

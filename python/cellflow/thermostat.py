@@ -20,6 +20,9 @@ class Thermostat:
         self._langevin = None
 
     def set_langevin(self, **kwargs):
+        """Switch on the Langevin thermostat: ``kT`` (energy), ``gamma``
+        (friction, mass/time) and optionally ``seed`` (integer >= 0, default
+        0). Calling it again replaces the parameters."""
         p = parse("Thermostat.set_langevin", kwargs, required=("kT", "gamma"),
                   optional={"seed": 0})
         kT = real("Thermostat.set_langevin", "kT", p["kT"])
@@ -52,6 +55,8 @@ class Thermostat:
             particle's own reaction (implicit), the mid-step fluid velocity
             that matches v(t + dt/2). See ``doc/coupling.md``.
 
+        Notes
+        -----
         The explicit friction step needs gamma dt (1/m + (8/27)/(rho agrid^3))
         < 2 (m the node mass; "consistent": gamma dt / m < 2); this is checked
         when a run starts. Calling set_lb again changes gamma and the scheme

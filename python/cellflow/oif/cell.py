@@ -11,9 +11,9 @@ whose mesh nodes are particles. Moduli, their formulas and units:
   Units force/length (paper: mN/m = 1).
 - ``kb`` bending, E = kb (phi - phi0)^2/2 per edge, phi the angle between
   its two triangles. Units energy.
-- ``kal`` local area, per triangle F_i = kal (A - A0) m_i / sum |m_j|^2
+- ``kal`` local area, per triangle ``F_i = kal (A - A0) m_i / sum |m_j|^2``
   (m_i from node i to the triangle's centroid). Units force/length.
-- ``kag`` global area, F_i = kag A_t ((S - S0)/S0) m_i / sum |m_j|^2 per
+- ``kag`` global area, ``F_i = kag A_t ((S - S0)/S0) m_i / sum |m_j|^2`` per
   triangle. Units force/length.
 - ``kv`` volume, each node of a triangle gets kv ((V - V0)/V0) A_t n_in / 3,
   the gradient of kv (V - V0)^2 / (2 V0). Units force/area.
@@ -114,6 +114,7 @@ class OifCellType:
 
     @property
     def n_nodes(self):
+        """Number of mesh nodes."""
         return len(self._core.nodes)
 
     @property
@@ -144,6 +145,7 @@ class OifCellType:
                 f"edge length {lengths.mean():.4g} +- {lengths.std():.2g}")
 
     def print_info(self):
+        """Print :meth:`info` (as ESPResSo's ``print_info``)."""
         print(self.info())
 
 
@@ -187,6 +189,7 @@ class OifCell:
 
     # --- geometry ---------------------------------------------------------------
     def get_n_nodes(self):
+        """Number of nodes of the cell."""
         return len(self.nodes)
 
     @property
@@ -196,6 +199,7 @@ class OifCell:
 
     @property
     def mesh_triangles(self):
+        """Triangles (m, 3) of the cell type, outward oriented."""
         return self.cell_type.mesh_triangles
 
     def get_origin(self):
@@ -203,6 +207,7 @@ class OifCell:
         return self.nodes.pos.mean(axis=0)
 
     def get_origin_folded(self):
+        """:meth:`get_origin` folded into the periodic box."""
         box = self.system.box_l
         return np.mod(self.get_origin(), box)
 
@@ -212,9 +217,11 @@ class OifCell:
         self.nodes.pos = self.nodes.pos + (origin - self.get_origin())
 
     def surface(self):
+        """Current surface of the membrane (area of its triangles)."""
         return self.system._core.cell_surface_volume(self.cell_id)[0]
 
     def volume(self):
+        """Current volume enclosed by the membrane."""
         return self.system._core.cell_surface_volume(self.cell_id)[1]
 
     def diameter(self):
@@ -303,6 +310,7 @@ class OifCell:
         self.nodes.fix = (True, True, True)
 
     def unkill_motion(self):
+        """Release the nodes fixed by :meth:`kill_motion`."""
         self.nodes.fix = (False, False, False)
 
     def elastic_forces(self, vtk_file=None):
