@@ -37,7 +37,9 @@ if(CELLFLOW_NATIVE)
   target_compile_options(cellflow_warnings INTERFACE -march=native)
 endif()
 if(CELLFLOW_SANITIZE)
-  target_compile_options(cellflow_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer)
+  # every report is an error (UBSan would print and go on)
+  target_compile_options(cellflow_warnings INTERFACE -fsanitize=address,undefined
+                         -fno-sanitize-recover=all -fno-omit-frame-pointer)
   target_link_options(cellflow_warnings INTERFACE -fsanitize=address,undefined)
 endif()
 

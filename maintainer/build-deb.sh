@@ -11,6 +11,7 @@ cmake -S . -B build-deb -DCMAKE_BUILD_TYPE=Release -DCMAKE_INSTALL_PREFIX=/usr \
   -DCELLFLOW_NATIVE=OFF -DCELLFLOW_TESTS=OFF -DPython_EXECUTABLE=/usr/bin/python3 > build-deb.log 2>&1 \
   || { cat build-deb.log; exit 1; }
 cmake --build build-deb -j "$(nproc)" >> build-deb.log 2>&1 || { tail -50 build-deb.log; exit 1; }
+cmake --build build-deb --target doc >> build-deb.log 2>&1 || { tail -50 build-deb.log; exit 1; } # the HTML guide goes in the package
 (cd build-deb && cpack -G DEB >> ../build-deb.log 2>&1) || { tail -50 build-deb.log; exit 1; }
 deb=$(ls build-deb/cellflow_*.deb)
 echo "Built $deb in $(( $(date +%s) - start )) s"

@@ -1,3 +1,23 @@
+# Under CELLFLOW_SANITIZE the extension module carries ASan and UBSan: the
+# interpreter is not instrumented, so the ASan runtime is preloaded, leak
+# detection is off (the interpreter's own allocations at exit) and any report
+# ends the process with an error.
+set(CELLFLOW_TEST_ENV_EXTRA)
+if(CELLFLOW_SANITIZE)
+  # libstdc++ too: ASan wraps __cxa_throw and must find the real one when it
+  # starts (the interpreter itself does not load libstdc++)
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so
+                  OUTPUT_VARIABLE CELLFLOW_LIBASAN OUTPUT_STRIP_TRAILING_WHITESPACE)
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libstdc++.so
+                  OUTPUT_VARIABLE CELLFLOW_LIBSTDCXX OUTPUT_STRIP_TRAILING_WHITESPACE)
+  set(CELLFLOW_TEST_ENV_EXTRA
+      "LD_PRELOAD=${CELLFLOW_LIBASAN} ${CELLFLOW_LIBSTDCXX}"
+      "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1"
+      "UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1")
+endif()
+set(CELLFLOW_PYTHON_TEST_ENV "PYTHONPATH=${CMAKE_BINARY_DIR}/python"
+    "CELLFLOW_SOURCE_DIR=${CMAKE_SOURCE_DIR}" ${CELLFLOW_TEST_ENV_EXTRA})
+
 # Python tests: one ctest entry per file so that `ctest -j2` spreads them.
 file(GLOB CELLFLOW_PYTHON_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/test_*.py
      ${CMAKE_CURRENT_SOURCE_DIR}/samples/test_*.py)
@@ -6,7 +26,7 @@ foreach(test ${CELLFLOW_PYTHON_TESTS})
   add_test(NAME python_${name}
            COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${test})
   set_tests_properties(python_${name} PROPERTIES
-    ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;OMP_NUM_THREADS=1;CELLFLOW_SOURCE_DIR=${CMAKE_SOURCE_DIR}"
+    ENVIRONMENT "${CELLFLOW_PYTHON_TEST_ENV};OMP_NUM_THREADS=1"
     LABELS python)
 endforeach()
 
@@ -19,7 +39,7 @@ foreach(name test_lb_coupling test_oif_cell test_io_checkpoint test_particles)
            COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider
                    ${CMAKE_CURRENT_SOURCE_DIR}/python/${name}.py)
   set_tests_properties(python_${name}_2threads PROPERTIES
-    ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;OMP_NUM_THREADS=2;CELLFLOW_SOURCE_DIR=${CMAKE_SOURCE_DIR}"
+    ENVIRONMENT "${CELLFLOW_PYTHON_TEST_ENV};OMP_NUM_THREADS=2"
     PROCESSORS 2 LABELS python)
 endforeach()
 

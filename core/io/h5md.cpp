@@ -4,9 +4,14 @@
 
 #include <hdf5.h>
 
+#include <fcntl.h>
+#include <sys/stat.h>
+
 #include <algorithm>
 #include <array>
+#include <cstring>
 #include <filesystem>
+#include <limits>
 #include <stdexcept>
 #include <vector>
 
@@ -79,6 +84,16 @@ Handle extendible(hid_t parent, char const *name, std::vector<hsize_t> frame, hi
                        H5Sclose, path, "make a dataspace");
   Handle props = check(H5Pcreate(H5P_DATASET_CREATE), H5Pclose, path, "make properties");
   H5Pset_chunk(props.get(), static_cast<int>(chunk.size()), chunk.data());
+  H5Pset_fletcher32(props.get()); // damaged frames fail to read instead of giving wrong values
+  // A chunk that a damaged index cannot find reads as the fill value: make it
+  // one that no frame holds (NaN, the lowest step), so readers can tell.
+  if (H5Tequal(type, H5T_NATIVE_DOUBLE) > 0) {
+    double const fill = std::numeric_limits<double>::quiet_NaN();
+    H5Pset_fill_value(props.get(), type, &fill);
+  } else if (H5Tequal(type, H5T_NATIVE_LLONG) > 0) {
+    long long const fill = std::numeric_limits<long long>::min();
+    H5Pset_fill_value(props.get(), type, &fill);
+  }
   return check(H5Dcreate2(parent, name, type, space.get(), H5P_DEFAULT, props.get(), H5P_DEFAULT),
                H5Dclose, path, "create a dataset");
 }
@@ -120,6 +135,24 @@ void append(hid_t dset, void const *data, hid_t type, std::string const &path) {
       check(H5Screate_simple(rank, count.data(), nullptr), H5Sclose, path, "make a dataspace");
   if (H5Dwrite(dset, type, mem_space.get(), file_space.get(), H5P_DEFAULT, data) < 0)
     throw std::runtime_error("H5MD file " + path + ": cannot write a frame (disk full?)");
+}
+
+/// Reserve room for @p bytes at the end of the file before HDF5 writes them:
+/// HDF5 (1.10) does not survive a failed write (closing the file afterwards
+/// crashes), so a full disk, a quota or a file size limit must show here,
+/// while the file still holds complete frames only.
+void reserve(hid_t file, hsize_t bytes, std::string const &path) {
+  void *handle = nullptr;
+  if (H5Fget_vfd_handle(file, H5P_DEFAULT, &handle) < 0 || handle == nullptr)
+    return; // not a POSIX file driver: nothing to reserve through
+  int const fd = *static_cast<int *>(handle);
+  struct stat st {};
+  if (fstat(fd, &st) != 0)
+    return;
+  int const err = posix_fallocate(fd, st.st_size, static_cast<off_t>(bytes));
+  if (err != 0)
+    throw std::runtime_error("H5MD file " + path + ": no room for the next frame (" +
+                             std::strerror(err) + ")");
 }
 
 hsize_t first_extent(hid_t dset) {
@@ -182,25 +215,49 @@ H5mdWriter::H5mdWriter(std::string const &path, System const &system, bool appen
       if (std::abs(box[d] - system.box_l()[d]) > 1e-12 * system.box_l()[d])
         fail(path, "was written for another box (" + std::to_string(box[0]) + ", " +
                        std::to_string(box[1]) + ", " + std::to_string(box[2]) + ")");
-    // After a restart from a checkpoint the file may hold frames beyond the
-    // restart step: drop them so that the steps stay increasing.
-    hsize_t const frames = first_extent(m.step[0].get());
+    // A writer killed in the middle of a frame can leave the datasets with
+    // different lengths: the complete frames are those that every dataset
+    // holds. After a restart from a checkpoint the file may also hold frames
+    // beyond the restart step: drop both, so that the steps stay increasing.
+    hsize_t frames = first_extent(m.step[0].get());
+    for (int k = 0; k < 3; ++k)
+      for (hid_t d : {m.value[k].get(), m.step[k].get(), m.time[k].get()})
+        frames = std::min(frames, first_extent(d));
+    // every frame stores 3 x n x 3 doubles: a larger count is a damaged file
+    auto const file_bytes = static_cast<hsize_t>(fs::file_size(p));
+    if (frames > file_bytes / (72 * static_cast<hsize_t>(m.n)))
+      fail(path, "claims " + std::to_string(frames) +
+                     " frames, more than the file can hold "
+                     "(damaged?)");
     std::vector<long long> steps(frames);
-    if (frames > 0 &&
-        H5Dread(m.step[0].get(), H5T_NATIVE_LLONG, H5S_ALL, H5S_ALL, H5P_DEFAULT, steps.data()) < 0)
-      fail(path, "cannot read its steps (damaged?)");
+    if (frames > 0) {
+      Handle file_space(H5Dget_space(m.step[0].get()), H5Sclose);
+      hsize_t const start = 0;
+      Handle memory_space(H5Screate_simple(1, &frames, nullptr), H5Sclose);
+      if (H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, &start, nullptr, &frames, nullptr) <
+              0 ||
+          H5Dread(m.step[0].get(), H5T_NATIVE_LLONG, memory_space.get(), file_space.get(),
+                  H5P_DEFAULT, steps.data()) < 0)
+        fail(path, "cannot read its steps (damaged?)");
+    }
+    for (hsize_t k = 0; k < frames; ++k)
+      if (steps[k] < 0 || (k > 0 && steps[k] < steps[k - 1]))
+        fail(path, "damaged: the step of frame " + std::to_string(k) + " is " +
+                       std::to_string(steps[k]) + " (steps are >= 0 and never decrease)");
     hsize_t keep = 0;
     while (keep < frames && steps[keep] < system.steps())
       ++keep;
-    if (keep < frames)
-      for (int k = 0; k < 3; ++k)
-        for (hid_t d : {m.value[k].get(), m.step[k].get(), m.time[k].get()}) {
-          Handle space(H5Dget_space(d), H5Sclose);
-          hsize_t dims[3] = {0, 0, 0};
-          H5Sget_simple_extent_dims(space.get(), dims, nullptr);
+    for (int k = 0; k < 3; ++k)
+      for (hid_t d : {m.value[k].get(), m.step[k].get(), m.time[k].get()}) {
+        Handle space(H5Dget_space(d), H5Sclose);
+        hsize_t dims[3] = {0, 0, 0};
+        H5Sget_simple_extent_dims(space.get(), dims, nullptr);
+        if (dims[0] != keep) {
           dims[0] = keep;
-          H5Dset_extent(d, dims);
+          if (H5Dset_extent(d, dims) < 0)
+            fail(path, "cannot drop its incomplete or later frames");
         }
+      }
     return;
   }
   if (exists && !overwrite)
@@ -289,16 +346,33 @@ void H5mdWriter::write(System const &system) {
   long long const step = system.steps();
   double const time = system.time();
   std::vector<double> buffer(3 * static_cast<std::size_t>(m.n));
-  for (int k = 0; k < 3; ++k) {
-    for (int i = 0; i < m.n; ++i)
-      for (int d = 0; d < 3; ++d)
-        buffer[3 * i + d] = (*fields[k])[i][d];
-    append(m.value[k].get(), buffer.data(), H5T_NATIVE_DOUBLE, m_path);
-    append(m.step[k].get(), &step, H5T_NATIVE_LLONG, m_path);
-    append(m.time[k].get(), &time, H5T_NATIVE_DOUBLE, m_path);
+  hsize_t const before = first_extent(m.value[0].get());
+  // the frame's data, its steps and times, and room for the metadata
+  reserve(m.file.get(), 3 * (buffer.size() * sizeof(double) + 16) + (hsize_t{1} << 16), m_path);
+  try {
+    for (int k = 0; k < 3; ++k) {
+      for (int i = 0; i < m.n; ++i)
+        for (int d = 0; d < 3; ++d)
+          buffer[3 * i + d] = (*fields[k])[i][d];
+      append(m.value[k].get(), buffer.data(), H5T_NATIVE_DOUBLE, m_path);
+      append(m.step[k].get(), &step, H5T_NATIVE_LLONG, m_path);
+      append(m.time[k].get(), &time, H5T_NATIVE_DOUBLE, m_path);
+    }
+    if (H5Fflush(m.file.get(), H5F_SCOPE_GLOBAL) < 0)
+      throw std::runtime_error("H5MD file " + m_path + ": cannot flush (disk full?)");
+  } catch (std::runtime_error const &) {
+    // keep the datasets of equal length: drop the incomplete frame (best
+    // effort; a reader takes the frames that every dataset holds anyway)
+    for (int k = 0; k < 3; ++k)
+      for (hid_t d : {m.value[k].get(), m.step[k].get(), m.time[k].get()}) {
+        Handle space(H5Dget_space(d), H5Sclose);
+        hsize_t dims[3] = {0, 0, 0};
+        H5Sget_simple_extent_dims(space.get(), dims, nullptr);
+        dims[0] = before;
+        H5Dset_extent(d, dims);
+      }
+    throw;
   }
-  if (H5Fflush(m.file.get(), H5F_SCOPE_GLOBAL) < 0)
-    throw std::runtime_error("H5MD file " + m_path + ": cannot flush (disk full?)");
 }
 
 long long H5mdWriter::frames() const {

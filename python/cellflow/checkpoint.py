@@ -17,21 +17,29 @@ Trajectory writers (:mod:`cellflow.io`) are not part of the state: reopen them
 with ``mode="a"`` after a restart.
 """
 
+import hashlib
 import json
 import os
-import tempfile
 
 import numpy as np
 
 from . import shapes as _shapes
+from ._atomic import clean_stale_temps, make_temp
+from ._hdf5 import chunk_problem
 from ._params import ParameterError
 
 FORMAT = "cellflow-checkpoint"
-VERSION = 2
+VERSION = 3
 # Version 1 (before the in-place LB) stored the post-collision populations of
 # two grids; they are the reversed layout of version 2 with the arrays of
 # opposite directions swapped, so version 1 files load and continue as well.
-READABLE = (1, 2)
+# Version 3 puts a SHA-256 of the HDF5 image into the file's user block (the
+# first 512 bytes, which HDF5 leaves to applications), checked before HDF5
+# reads anything: HDF5 1.10 can crash on damaged metadata, and its
+# Fletcher-32 cannot tell a 16-bit word 0x0000 from 0xffff.
+READABLE = (1, 2, 3)
+_USERBLOCK = 512
+_MAGIC = b"CellFlow checkpoint sha256\n"
 _OPPOSITE = np.array([0, 2, 1, 4, 3, 6, 5, 8, 7, 10, 9, 12, 11, 14, 13, 16, 15, 18, 17])
 
 
@@ -107,44 +115,53 @@ def save(system, path):
         raise CheckpointError(f"checkpoint {path}: the folder {folder} does not exist")
     system.integrator.run(0)  # forces up to date: they are part of the state
     setup, types = _describe(system)
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=os.path.basename(path) + ".", suffix=".tmp")
-    os.close(fd)
+    parts = system.part.all()
+    core = system._core
+    ids = parts._ids
+    arrays = {"particles/pos": core.get_pos(ids), "particles/v": core.get_v(ids),
+              "particles/f": core.get_f(ids), "particles/ext_force": core.get_ext_force(ids),
+              "particles/mass": np.array(core.get_mass(ids))}
+    for name in ("type", "cell", "fix"):
+        arrays[f"particles/{name}"] = np.array(core.get_int(ids, name), dtype=np.int32)
+    for k, t in enumerate(types):
+        arrays[f"cell_types/{k}/nodes"] = t.mesh_nodes
+        arrays[f"cell_types/{k}/triangles"] = t.mesh_triangles
+    lb_attrs = None
+    if system.lb is not None:
+        pop, force, active, reversed_, steps = system.lb._core.raw_state()
+        arrays["lb/populations"], arrays["lb/force"] = pop, force
+        lb_attrs = {"force_active": bool(active), "reversed": bool(reversed_),
+                    "steps": int(steps)}
+    clean_stale_temps(path)  # left by a save that was killed
+    fd, tmp = make_temp(path)
     try:
-        with h5py.File(tmp, "w") as f:
+        # Reserve the room first: HDF5 (1.10) does not survive a failed write
+        # (closing the file afterwards crashes), so a full disk, a quota or a
+        # file size limit must show here, as a plain OSError, before it starts.
+        # (Space taken by another process in the moment between is not covered.)
+        room = int(1.01 * sum(np.asarray(a).nbytes for a in arrays.values())) + (1 << 20)
+        try:
+            os.posix_fallocate(fd, 0, room)
+        finally:
+            os.close(fd)
+        with h5py.File(tmp, "w", userblock_size=_USERBLOCK) as f:
             f.attrs["format"] = FORMAT
             f.attrs["version"] = VERSION
             f.attrs["setup"] = json.dumps(setup)
-
-            def put(name, data):
+            for name, data in arrays.items():
                 data = np.asarray(data)
                 f.create_dataset(name, data=data, fletcher32=data.size > 0,
                                  chunks=True if data.size > 0 else None)
-            parts = system.part.all()
-            core = system._core
-            ids = parts._ids
-            put("particles/pos", core.get_pos(ids))
-            put("particles/v", core.get_v(ids))
-            put("particles/f", core.get_f(ids))
-            put("particles/ext_force", core.get_ext_force(ids))
-            put("particles/mass", np.array(core.get_mass(ids)))
-            for name in ("type", "cell", "fix"):
-                put(f"particles/{name}", np.array(core.get_int(ids, name), dtype=np.int32))
-            for k, t in enumerate(types):
-                put(f"cell_types/{k}/nodes", t.mesh_nodes)
-                put(f"cell_types/{k}/triangles", t.mesh_triangles)
-            if system.lb is not None:
-                pop, force, active, reversed_, steps = system.lb._core.raw_state()
-                put("lb/populations", pop)
-                put("lb/force", force)
-                f["lb"].attrs["force_active"] = bool(active)
-                f["lb"].attrs["reversed"] = bool(reversed_)
-                f["lb"].attrs["steps"] = int(steps)
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
+            if lb_attrs is not None:
+                f["lb"].attrs.update(lb_attrs)
+        _seal(tmp)
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as e:
         if os.path.exists(tmp):
             os.remove(tmp)
+        if isinstance(e, OSError):  # a full disk, a quota, a lost mount
+            raise CheckpointError(f"checkpoint {path}: cannot be written ({e}); the previous "
+                                  f"checkpoint, if any, is unchanged") from None
         raise
 
 
@@ -157,29 +174,91 @@ def load(path):
     path = os.fspath(path)
     if not os.path.exists(path):
         raise CheckpointError(f"checkpoint {path}: no such file")
+    sealed = _verify_seal(path)
     try:
         f = h5py.File(path, "r")
     except OSError as e:
         raise CheckpointError(f"checkpoint {path}: not a readable HDF5 file (truncated or "
                               f"damaged?): {e}") from None
     with f:
-        if f.attrs.get("format") != FORMAT:
-            raise CheckpointError(f"checkpoint {path}: not a CellFlow checkpoint")
-        version = f.attrs.get("version")
-        if version not in READABLE:
-            raise CheckpointError(f"checkpoint {path}: format version {version}, this CellFlow "
-                                  f"reads versions {', '.join(map(str, READABLE))}")
         try:
+            if f.attrs.get("format") != FORMAT:
+                raise CheckpointError(f"checkpoint {path}: not a CellFlow checkpoint")
+            version = f.attrs.get("version")
+            if version not in READABLE:
+                raise CheckpointError(f"checkpoint {path}: format version {version}, this "
+                                      f"CellFlow reads versions {', '.join(map(str, READABLE))}")
             setup = json.loads(f.attrs["setup"])
-            arrays = {name: f[name][()] for name in _dataset_names(f)}
+            names = _dataset_names(f)
+            size = os.path.getsize(path)
+            for name in names:
+                _check_storage(f[name], name, path, size)
+            arrays = {name: f[name][()] for name in names}
+            if version >= 3 and not sealed:
+                raise CheckpointError(f"checkpoint {path}: damaged (its checksum is missing)")
             lb_attrs = dict(f["lb"].attrs) if "lb" in f else None
             if lb_attrs is not None and version == 1:
                 pop = arrays["lb/populations"]
                 arrays["lb/populations"] = pop.reshape(19, -1)[_OPPOSITE].ravel()
                 lb_attrs["reversed"] = True
-        except (OSError, KeyError, ValueError) as e:
+        except CheckpointError:
+            raise
+        except (OSError, KeyError, ValueError, RuntimeError, TypeError, IndexError) as e:
             raise CheckpointError(f"checkpoint {path}: damaged ({e})") from None
-    return _rebuild(setup, arrays, lb_attrs, LBFluid, OifCell, OifCellType, System)
+    try:
+        return _rebuild(setup, arrays, lb_attrs, LBFluid, OifCell, OifCellType, System)
+    except (KeyError, ValueError, RuntimeError, TypeError, IndexError, AttributeError) as e:
+        raise CheckpointError(f"checkpoint {path}: damaged or inconsistent "
+                              f"({type(e).__name__}: {e})") from None
+
+
+def _image_digest(fh):
+    """SHA-256 (hex) and length of everything after the user block."""
+    fh.seek(_USERBLOCK)
+    h, length = hashlib.sha256(), 0
+    while chunk := fh.read(1 << 24):
+        h.update(chunk)
+        length += len(chunk)
+    return h.hexdigest(), length
+
+
+def _seal(path):
+    """Write the checksum of the HDF5 image into the user block, and sync."""
+    with open(path, "rb+") as fh:
+        digest, length = _image_digest(fh)
+        fh.seek(0)
+        fh.write(_MAGIC + f"{digest} {length}\n".encode())
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
+def _verify_seal(path):
+    """True if the file carries a version-3 checksum and it matches; False
+    for a file without one (versions 1 and 2); CheckpointError if it does not
+    match, before HDF5 parses any of it."""
+    with open(path, "rb") as fh:
+        head = fh.read(_USERBLOCK)
+        if not head.startswith(_MAGIC):
+            return False
+        try:
+            digest, length = head[len(_MAGIC):].split(b"\n", 1)[0].decode().split()
+            length = int(length)
+        except (UnicodeDecodeError, ValueError):
+            raise CheckpointError(f"checkpoint {path}: damaged (its checksum cannot be "
+                                  f"read)") from None
+        if (digest, length) != _image_digest(fh):
+            raise CheckpointError(f"checkpoint {path}: damaged (the content does not match "
+                                  f"its SHA-256; truncated or overwritten?)")
+    return True
+
+
+def _check_storage(dset, name, path, file_size):
+    """Refuse a dataset whose values are not all stored under their checksum."""
+    problem = chunk_problem(dset, file_size)
+    if problem is None and dset.size > 0 and not dset.fletcher32:
+        problem = "stored without its checksum"
+    if problem is not None:
+        raise CheckpointError(f"checkpoint {path}: damaged (dataset {name}: {problem})")
 
 
 def _dataset_names(f):

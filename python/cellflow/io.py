@@ -13,12 +13,16 @@ h5py::
         box = f["particles/all/box/edges"][:]
 
 Positions are unfolded (cells stay in one piece). Every frame is flushed, so
-a crash keeps what was written before it.
+a crash keeps what was written before it; ``read_trajectory(path)`` returns
+the complete frames as numpy arrays.
 """
 
 import os
 
+import numpy as np
+
 from . import _cellflow
+from ._hdf5 import chunk_problem
 from ._params import ParameterError, integer
 
 
@@ -34,10 +38,11 @@ class H5mdTrajectory:
     every : int
         Write a frame every ``every`` time steps (at steps that are multiples
         of it), starting with the current state.
-    mode : "x" (default: new file, an existing one is an error), "w"
-        (overwrite) or "a" (append to a trajectory of the same box and
-        particle number; frames at or after the current step, e.g. written
-        after the checkpoint a run restarts from, are dropped first).
+    mode : {"x", "w", "a"}
+        "x" (default): a new file, an existing one is an error; "w":
+        overwrite; "a": append to a trajectory of the same box and particle
+        number (frames at or after the current step, e.g. written after the
+        checkpoint a run restarts from, are dropped first).
     """
 
     def __init__(self, system, path, every=100, mode="x"):
@@ -52,6 +57,7 @@ class H5mdTrajectory:
 
     @property
     def frames(self):
+        """Number of frames in the file."""
         return self._core.frames
 
     def write(self):
@@ -60,12 +66,75 @@ class H5mdTrajectory:
         self._write()
 
     def _write(self):
-        self._core.write(self._system._core)
+        try:
+            self._core.write(self._system._core)
+        except RuntimeError as e:  # HDF5 could not write: a full disk, a quota
+            raise OSError(f"H5MD file {self.path}: cannot write a frame ({e}); the frames "
+                          f"before it are complete") from None
 
     def close(self):
+        """Close the file; the writer no longer writes during runs."""
         self._core.close()
         if self in self._system._outputs:
             self._system._outputs.remove(self)
+
+
+class TrajectoryError(ParameterError):
+    """A trajectory file that cannot be read (missing, damaged, not H5MD)."""
+
+
+ELEMENTS = ("position", "velocity", "force")
+
+
+def read_trajectory(path):
+    """The complete frames of a trajectory written by :class:`H5mdTrajectory`.
+
+    Returns a dict of numpy arrays: ``step`` and ``time`` (frames,),
+    ``position``, ``velocity`` and ``force`` (frames, n, 3), ``species`` and
+    ``cell`` (n,), ``box`` (3,). A writer killed in the middle of a frame can
+    leave the datasets with different lengths: only the frames that every
+    dataset holds are returned (appending with ``mode="a"`` drops the rest).
+    Raises :class:`TrajectoryError` naming the file if it cannot be read.
+    """
+    import h5py
+    path = os.fspath(path)
+    if not os.path.isfile(path):
+        raise TrajectoryError(f"trajectory {path}: no such file")
+    try:
+        with h5py.File(path, "r") as f:
+            group = f["particles/all"]
+            datasets = {(e, d): group[f"{e}/{d}"] for e in ELEMENTS for d in ("value", "step", "time")}
+            frames = min(d.shape[0] for d in datasets.values())
+            n = group["species"].shape[0]
+            if frames * n * 72 > os.path.getsize(path):  # 3 x n x 3 doubles per frame
+                raise TrajectoryError(f"trajectory {path}: claims {frames} frames of {n} "
+                                      f"particles, more than the file holds (damaged?)")
+            for (e, d), dset in datasets.items():
+                problem = chunk_problem(dset, os.path.getsize(path))
+                if problem is not None:
+                    raise TrajectoryError(f"trajectory {path}: damaged ({e}/{d}: {problem})")
+            out = {"step": datasets["position", "step"][:frames],
+                   "time": datasets["position", "time"][:frames],
+                   "species": group["species"][()], "cell": group["cell"][()],
+                   "box": group["box/edges"][()]}
+            for e in ELEMENTS:
+                out[e] = datasets[e, "value"][:frames]
+    except TrajectoryError:
+        raise
+    except (OSError, KeyError, ValueError, TypeError, IndexError) as e:
+        raise TrajectoryError(f"trajectory {path}: not a readable CellFlow H5MD file "
+                              f"(damaged or truncated?): {e}") from None
+    # a frame that a damaged index cannot find reads as the fill value (NaN,
+    # the lowest step) in files written since CellFlow added it
+    steps = out["step"]
+    if np.any(steps < 0) or np.any(np.diff(steps) < 0) or not np.all(np.isfinite(out["time"])) \
+            or not all(np.all(np.isfinite(out[e])) for e in ELEMENTS):
+        raise TrajectoryError(f"trajectory {path}: damaged (a frame holds non-finite values or "
+                              f"steps that decrease)")
+    if any(out[e].shape != (frames, n, 3) for e in ELEMENTS):
+        raise TrajectoryError(f"trajectory {path}: the datasets do not hold {n} particles "
+                              f"x 3 components per frame (damaged?)")
+    return out
 
 
 class CellObservables:
@@ -126,6 +195,7 @@ class CellObservables:
         self._file.flush()
 
     def close(self):
+        """Close the file; the writer no longer writes during runs."""
         self._file.close()
         if self in self._system._outputs:
             self._system._outputs.remove(self)

@@ -96,6 +96,9 @@ def test_bad_checkpoints_are_named(tmp_path):
         checkpoint.load(tmp_path / "other.h5")
     with h5py.File(path, "r+") as f:
         f.attrs["version"] = 99
+    with pytest.raises(checkpoint.CheckpointError, match="does not match its SHA-256"):
+        checkpoint.load(path)  # changed after the save
+    checkpoint._seal(path)  # as a future CellFlow would have written it
     with pytest.raises(checkpoint.CheckpointError, match="format version 99"):
         checkpoint.load(path)
     with pytest.raises(checkpoint.CheckpointError, match="folder .* does not exist"):
@@ -103,9 +106,9 @@ def test_bad_checkpoints_are_named(tmp_path):
 
 
 def test_corrupt_data_is_detected(tmp_path):
-    # overwrite bytes inside the population dataset: the Fletcher-32 checksum
-    # fails (flipping all bits of zeros would not do: Fletcher's ones'-complement
-    # sums cannot tell 0x0000 from 0xFFFF)
+    # overwrite bytes inside the population dataset: the file's SHA-256 (and
+    # the dataset's Fletcher-32, which alone could not tell 0x0000 from 0xFFFF)
+    # no longer match
     s = make_system(thermal=False)
     s.integrator.run(5)
     path = tmp_path / "run.chk"

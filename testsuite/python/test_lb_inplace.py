@@ -118,6 +118,26 @@ def test_unknown_checkpoint_version_is_refused(tmp_path):
     path = tmp_path / "run.chk"
     checkpoint.save(system, path)
     with h5py.File(path, "r+") as f:
-        f.attrs["version"] = 3
-    with pytest.raises(checkpoint.CheckpointError, match="version 3.*reads versions 1, 2"):
+        f.attrs["version"] = 4
+    checkpoint._seal(path)  # as a future CellFlow would write it
+    with pytest.raises(checkpoint.CheckpointError, match="version 4.*reads versions 1, 2, 3"):
+        checkpoint.load(path)
+
+
+def test_version_2_checkpoints_without_a_checksum_load(tmp_path):
+    # version 2 files have no checksum in their user block: they load as before
+    import h5py
+    system, lbf = make_fluid([4, 4, 4])
+    system.integrator.run(3)
+    path = tmp_path / "run.chk"
+    checkpoint.save(system, path)
+    with h5py.File(path, "r+") as f:
+        f.attrs["version"] = 2
+    with open(path, "r+b") as fh:
+        fh.write(bytes(512))  # no seal
+    restored = checkpoint.load(path)
+    assert np.array_equal(restored.lb._core.raw_state()[0], lbf._core.raw_state()[0])
+    with h5py.File(path, "r+") as f:
+        f.attrs["version"] = 3  # but a version 3 file must carry it
+    with pytest.raises(checkpoint.CheckpointError, match="checksum is missing"):
         checkpoint.load(path)

@@ -23,10 +23,16 @@ def _read_rows(path, kind):
     """Rows of 3 numbers and their 1-based line numbers."""
     rows, lines = [], []
     try:
-        with open(path) as f:
-            text = f.read().splitlines()
+        with open(path, "rb") as f:
+            data = f.read()
     except OSError as e:
         raise MeshError(f"cannot read mesh file {path}: {e.strerror}") from None
+    try:
+        text = data.decode("utf-8").splitlines()
+    except UnicodeDecodeError as e:
+        line = data.count(b"\n", 0, e.start) + 1
+        raise MeshError(f"{path}:{line}: not a text file (byte {data[e.start]:#04x} is not "
+                        f"UTF-8)") from None
     for number, line in enumerate(text, start=1):
         stripped = line.strip()
         if not stripped or stripped.startswith("#"):
@@ -41,6 +47,8 @@ def _read_rows(path, kind):
                 values = [float(x) for x in fields]
         except ValueError:
             raise MeshError(f"{path}:{number}: expected 3 {kind}: {stripped!r}") from None
+        if kind == "node indices" and not all(0 <= v < 2**31 for v in values):
+            raise MeshError(f"{path}:{number}: node index out of range: {stripped!r}")
         if kind == "coordinates" and not all(np.isfinite(values)):
             raise MeshError(f"{path}:{number}: non-finite coordinate: {stripped!r}")
         rows.append(values)

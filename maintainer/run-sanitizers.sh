@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# Build CellFlow with AddressSanitizer and UBSan in ./build-asan and run the
+# C++ unit tests and the Python tests that drive the core under them (the
+# extension module is instrumented, the ASan runtime is preloaded into the
+# interpreter; see testsuite/CMakeLists.txt). Any report fails the run.
+# Usage: bash maintainer/run-sanitizers.sh [ctest arguments, e.g. -R lb]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash maintainer/setup.sh > /dev/null # the Debian packages the build needs
+start=$(date +%s)
+cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCELLFLOW_SANITIZE=ON \
+  -DPython_EXECUTABLE=/usr/bin/python3 > build-asan.log 2>&1 || { cat build-asan.log; exit 1; }
+cmake --build build-asan -j "$(nproc)" >> build-asan.log 2>&1 || { tail -50 build-asan.log; exit 1; }
+echo "Built the sanitizer build in $(( $(date +%s) - start )) s"
+cd build-asan
+# the samples' and ESPResSo scripts' physics runs are the plain build's job
+ctest --output-on-failure -j "$(nproc)" -L "cpp|python" -E "python_test_(samples|readme)|^samples_" "$@"
+echo "Sanitizer run: $(( $(date +%s) - start )) s"

@@ -1,0 +1,31 @@
+"""Checks of HDF5 datasets read back from files that may be damaged."""
+
+import itertools
+
+import numpy as np
+
+
+def chunk_problem(dset, file_size):
+    """What is wrong with the storage of a chunked dataset, or None.
+
+    HDF5 reads a chunk that its index cannot find as fill values (zeros), and
+    a chunk whose filter mask is damaged without its checksum: both would give
+    wrong values without an error. So every chunk must be there, in place, with
+    all filters applied; and an uncompressed dataset cannot be larger than the
+    file (a damaged count would otherwise allocate it)."""
+    if dset.size == 0:
+        return None
+    if int(dset.size) * dset.dtype.itemsize > file_size:
+        return f"claims {dset.shape} values, more than the file holds"
+    if dset.chunks is None:
+        return "not stored in chunks"
+    expected = int(np.prod([-(-n // c) for n, c in zip(dset.shape, dset.chunks)]))
+    found = dset.id.get_num_chunks()
+    if found != expected:
+        return f"{found} of its {expected} chunks found"
+    # look every chunk up by its coordinates, as a read does
+    for corner in itertools.product(*(range(0, n, c) for n, c in zip(dset.shape, dset.chunks))):
+        info = dset.id.get_chunk_info_by_coord(corner)
+        if info.byte_offset is None or info.filter_mask != 0:
+            return f"the chunk at {corner} is missing or skips its checksum"
+    return None
