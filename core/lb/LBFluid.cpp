@@ -538,11 +538,8 @@ double LBFluid::node_density(Vector3i const &node) const {
   std::ptrdiff_t const idx = local_index(node);
   if (!is_fluid(idx))
     return m_params.density;
-  double rho = m_rho0_lu;
-  for (double v : gather(idx))
-    rho += v;
   double const a = m_params.agrid;
-  return rho / (a * a * a);
+  return moments(idx).first / (a * a * a);
 }
 
 Vector3d LBFluid::node_velocity(Vector3i const &node) const {
@@ -554,7 +551,8 @@ Vector3d LBFluid::node_velocity(Vector3i const &node) const {
 }
 
 std::pair<double, Vector3d> LBFluid::moments(std::ptrdiff_t idx) const {
-  // the populations this node collides in the next step; the sums skip the
+  // The one density and momentum sum outside the kernel (node access, totals,
+  // coupling): the populations this node collides in the next step; the sums skip the
   // zero components of c_i but keep the order of i (the rounding of sum n_i c_i)
   Populations const n = gather(idx);
   double rho = m_rho0_lu;
@@ -914,12 +912,8 @@ double LBFluid::total_mass() const {
     for (int y = 0; y < n[1]; ++y)
       for (int x = 0; x < n[0]; ++x) {
         std::ptrdiff_t const idx = m_block.interior_index({x, y, z});
-        if (!is_fluid(idx))
-          continue;
-        double rho = m_rho0_lu;
-        for (double v : gather(idx))
-          rho += v;
-        mass += rho;
+        if (is_fluid(idx))
+          mass += moments(idx).first;
       }
   return mass;
 }
@@ -931,12 +925,8 @@ Vector3d LBFluid::total_momentum() const {
     for (int y = 0; y < n[1]; ++y)
       for (int x = 0; x < n[0]; ++x) {
         std::ptrdiff_t const idx = m_block.interior_index({x, y, z});
-        if (!is_fluid(idx))
-          continue;
-        Populations const v = gather(idx);
-        for (int i = 0; i < Q; ++i)
-          p += v[i] * Vector3d(c[i][0], c[i][1], c[i][2]);
-        p += 0.5 * node_force_lu(idx);
+        if (is_fluid(idx))
+          p += moments(idx).second + 0.5 * node_force_lu(idx);
       }
   return p * m_params.agrid / m_params.tau;
 }
