@@ -41,6 +41,7 @@ import argparse
 import json
 import multiprocessing
 import os
+import sys
 
 import numpy as np
 
@@ -48,6 +49,10 @@ import cellflow
 from cellflow import analysis, friction, stability
 from cellflow.oif import OifCell, OifCellType, meshes
 from cellflow.units import PAPER as si
+
+# the shear cell is the one of samples/shear_flow.py (Figure 6)
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import shear_flow  # noqa: E402
 
 GAP = 20.0      # um between the walls
 AGRID = 2.0
@@ -69,11 +74,8 @@ def build(shear_rate, xi_factor=1.0, node_mass=1.0, xi_ref=XI_REF, viscosity=ETA
     """The shear cell with the cell at its centre; shear_rate in 1/s,
     viscosity in Pa s, agrid in um, time_step (also the LB tau) in us, node_mass in pg (None: the smallest one
     with xi dt / m <= 0.6, at least 2). Returns (system, cell, xi)."""
-    rho = si.density(1045.0)
-    nu = si.dynamic_viscosity(viscosity) / rho
-    v0 = si.velocity(shear_rate * GAP * 1e-6 / 2)
-    box = [20.0, 20.0, GAP + 2 * agrid]
-    system = cellflow.System(box_l=box, time_step=time_step)
+    system, lbf, _, _ = shear_flow.build(v0_si=shear_rate * GAP * 1e-6 / 2, gap_um=GAP,
+                                         agrid=agrid, tau=time_step, viscosity=viscosity)
     # The paper's membrane degenerates while it tank-treads: after about 3
     # strain units at 100 1/s its smallest triangle angle falls from 44 to
     # 0.1 degrees, at any time step (0.1 and 0.025 us alike). Such slivers
@@ -82,27 +84,18 @@ def build(shear_rate, xi_factor=1.0, node_mass=1.0, xi_ref=XI_REF, viscosity=ETA
     # run. It is off here; each case reports the smallest angle, and
     # doc/coupling.md what that means for the frequencies.
     system.stability_check = False
-    lbf = cellflow.lb.LBFluid(agrid=agrid, tau=time_step, density=rho, kinematic_viscosity=nu)
-    system.lb = lbf
-    lbf.add_boundary(cellflow.shapes.Wall(normal=[0, 0, 1], dist=agrid), velocity=[-v0, 0, 0])
-    lbf.add_boundary(cellflow.shapes.Wall(normal=[0, 0, -1], dist=-(box[2] - agrid)),
-                     velocity=[v0, 0, 0])
     cell_type = OifCellType(system=system, mesh=meshes.red_blood_cell(n_nodes, 7.82, axis=1),
                             **MODULI)
     xi = xi_factor * friction.friction_for_mesh(xi_ref, cell_type.n_nodes, cell_type.surface)
     if node_mass is None:
         node_mass = max(2.0, xi * system.time_step / 0.6)
-    cell = OifCell(cell_type=cell_type, particle_type=0, origin=np.array(box) / 2,
+    cell = OifCell(cell_type=cell_type, particle_type=0, origin=system.box_l / 2,
                    particle_mass=node_mass)
     system.thermostat.set_lb(LB_fluid=lbf, gamma=xi)
     return system, cell, xi
 
 
-def membrane_frequency(cell):
-    """Mean angular velocity (rad per time unit) of the nodes about y."""
-    r = cell.nodes.pos - cell.get_origin()
-    v = cell.nodes.v - cell.get_velocity()
-    return float(np.mean(np.cross(r, v)[:, 1] / (r[:, 0] ** 2 + r[:, 2] ** 2)))
+membrane_frequency = analysis.membrane_angular_velocity  # about y, rad per time unit
 
 
 def run(shear_rate, strain, xi_factor=1.0, node_mass=1.0, progress=True):

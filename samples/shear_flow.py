@@ -23,13 +23,16 @@ import os
 import numpy as np
 
 import cellflow
+from cellflow.analysis import membrane_angular_velocity
 from cellflow.units import PAPER as si
 
 
-def build(v0_si=0.002, gap_um=20.0, agrid=2.0, tau=0.1, width_um=20.0):
-    """The shear cell: returns (system, lbf, gap, v0) in simulation units (um, us, pg)."""
+def build(v0_si=0.002, gap_um=20.0, agrid=2.0, tau=0.1, width_um=20.0, viscosity=10.7e-3):
+    """The shear cell (also samples/rbc_shear.py's): walls at -v0_si and +v0_si
+    (m/s), gap and width in um, viscosity in Pa s, tau (the LB and the MD time
+    step) in us. Returns (system, lbf, gap, v0) in simulation units (um, us, pg)."""
     rho = si.density(1045.0)
-    nu = si.dynamic_viscosity(10.7e-3) / rho
+    nu = si.dynamic_viscosity(viscosity) / rho
     v0 = si.velocity(v0_si)
     box = [width_um, width_um, gap_um + 2 * agrid]  # one solid layer per wall
     system = cellflow.System(box_l=box, time_step=tau)
@@ -46,22 +49,15 @@ def add_sphere(system, lbf, xi_ref=9.57, node_mass=1.0):
 
     Node mass 1 pg: xi = 9.57 with the paper's 0.25 pg would break the explicit
     coupling's stability limit (the spin does not depend on the mass)."""
-    from cellflow import friction
+    from cellflow import calibration, friction
     from cellflow.oif import OifCell, OifCellType, meshes
-    cell_type = OifCellType(system=system, mesh=meshes.sphere(393, 4.0), ks=1.0, kb=0.5,
-                            kal=0.2, kag=5.0, kv=10.0)
+    cell_type = OifCellType(system=system, mesh=meshes.sphere(friction.N_REF, friction.R_REF),
+                            **calibration.REFERENCE_MODULI)
     cell = OifCell(cell_type=cell_type, particle_type=0, origin=system.box_l / 2,
                    particle_mass=node_mass)
     system.thermostat.set_lb(LB_fluid=lbf, gamma=friction.friction_for_mesh(
-        xi_ref, cell.get_n_nodes(), 4 * np.pi * 16.0))
+        xi_ref, cell.get_n_nodes(), friction.S_REF))
     return cell
-
-
-def spin(cell):
-    """Mean angular velocity of the membrane nodes about y (the vorticity axis)."""
-    r = cell.nodes.pos - cell.get_origin()
-    v = cell.nodes.v - cell.get_velocity()
-    return float(np.mean(np.cross(r, v)[:, 1] / (r[:, 0] ** 2 + r[:, 2] ** 2)))
 
 
 def couette_startup(zeta, t, nu, gap, v0, modes=200):
@@ -102,7 +98,7 @@ def main(argv=None):
           f"max deviation from the analytic profile {np.abs(u - exact).max() / v0:.2e} v0")
 
     if cell is not None:
-        omega = spin(cell) * 1e6  # 1/us -> 1/s
+        omega = membrane_angular_velocity(cell) * 1e6  # 1/us -> 1/s
         print(f"sphere spin {omega:.2f} 1/s = {omega / (target / 2):.4f} gamma_dot/2")
     os.makedirs(args.out, exist_ok=True)
     np.savetxt(os.path.join(args.out, "profile.dat"), np.column_stack([z[inner], u, exact]),
@@ -123,7 +119,7 @@ def main(argv=None):
         fig.savefig(os.path.join(args.out, "profile.png"), dpi=120)
     print(f"wrote {args.out}/profile.dat, flow.vti" + ("" if args.no_plot else ", profile.png"))
     if cell is not None:
-        return rate, target, spin(cell) * 1e6
+        return rate, target, membrane_angular_velocity(cell) * 1e6
     return rate, target
 
 

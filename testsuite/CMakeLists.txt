@@ -24,7 +24,7 @@ file(GLOB CELLFLOW_PYTHON_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/py
 foreach(test ${CELLFLOW_PYTHON_TESTS})
   get_filename_component(name ${test} NAME_WE)
   add_test(NAME python_${name}
-           COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${test})
+           COMMAND ${Python_EXECUTABLE} -m pytest -q -rs -p no:cacheprovider ${test})
   set_tests_properties(python_${name} PROPERTIES
     ENVIRONMENT "${CELLFLOW_PYTHON_TEST_ENV};OMP_NUM_THREADS=1"
     LABELS python)
@@ -36,7 +36,7 @@ endforeach()
 # another test beside them.
 foreach(name test_lb_coupling test_oif_cell test_io_checkpoint test_particles)
   add_test(NAME python_${name}_2threads
-           COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider
+           COMMAND ${Python_EXECUTABLE} -m pytest -q -rs -p no:cacheprovider
                    ${CMAKE_CURRENT_SOURCE_DIR}/python/${name}.py)
   set_tests_properties(python_${name}_2threads PROPERTIES
     ENVIRONMENT "${CELLFLOW_PYTHON_TEST_ENV};OMP_NUM_THREADS=2"
@@ -60,7 +60,7 @@ endforeach()
 
 # `cmake --install` into a temporary prefix, and a sample run from there.
 add_test(NAME install_prefix
-         COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider
+         COMMAND ${Python_EXECUTABLE} -m pytest -q -rs -p no:cacheprovider
                  ${CMAKE_CURRENT_SOURCE_DIR}/install/test_install.py)
 set_tests_properties(install_prefix PROPERTIES
   ENVIRONMENT "CELLFLOW_BUILD_DIR=${CMAKE_BINARY_DIR};CELLFLOW_SOURCE_DIR=${CMAKE_SOURCE_DIR}"

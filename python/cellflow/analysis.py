@@ -37,6 +37,19 @@ def relative_drift(x, y, window):
     return float((last - before) / last)
 
 
+def membrane_angular_velocity(cell, axis=1):
+    """Mean angular velocity of a cell's nodes about ``axis`` through its
+    centre (radians per time unit), relative to the cell's own velocity: each
+    node's (r x v)_axis / r_perp^2, averaged. For a cell in shear flow with
+    vorticity along y, the tank-treading (or spinning) frequency."""
+    if axis not in (0, 1, 2):
+        raise ParameterError(f"membrane_angular_velocity: 'axis' must be 0, 1 or 2 (got {axis!r})")
+    r = cell.nodes.pos - cell.get_origin()
+    v = cell.nodes.v - cell.get_velocity()
+    perp = [k for k in range(3) if k != axis]
+    return float(np.mean(np.cross(r, v)[:, axis] / (r[:, perp[0]] ** 2 + r[:, perp[1]] ** 2)))
+
+
 def orbit_phase(rel_pos, axes=(0, 2)):
     """Unwrapped phase atan2(r[a], r[b]) of points about the origin in the
     plane of ``axes = (a, b)``, along the first (time) axis of ``rel_pos``

@@ -71,3 +71,23 @@ def test_reference_values_interpolate_and_extrapolate_linearly():
     l2, sq = analysis.l2_error([0.0, 6.0], [0.0, 1.0], data_x, data_y)
     np.testing.assert_allclose(sq, [1.0, 16.0])
     assert l2 == pytest.approx(17 ** 0.5)
+
+
+def test_membrane_angular_velocity_of_a_rigid_rotation():
+    # nodes of a sphere moving as a rigid body: translation u plus rotation
+    # omega about each axis; the helper removes the translation and returns
+    # omega exactly (every node has r_perp != 0 on this mesh)
+    import cellflow
+    from cellflow.oif import OifCell, OifCellType, meshes
+    system = cellflow.System(box_l=[20.0, 20.0, 20.0], time_step=0.1)
+    cell_type = OifCellType(system=system, mesh=meshes.sphere(162, 3.0), ks=1.0, kv=1.0)
+    cell = OifCell(cell_type=cell_type, particle_type=0, origin=[10.0, 10.0, 10.0])
+    u = np.array([0.01, -0.02, 0.005])
+    for axis in range(3):
+        omega = np.zeros(3)
+        omega[axis] = 0.3
+        r = cell.nodes.pos - cell.get_origin()
+        cell.nodes.v = u + np.cross(omega, r)
+        assert analysis.membrane_angular_velocity(cell, axis) == pytest.approx(0.3, rel=1e-12)
+    with pytest.raises(ValueError, match="'axis' must be 0, 1 or 2"):
+        analysis.membrane_angular_velocity(cell, 3)
