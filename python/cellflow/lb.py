@@ -21,11 +21,19 @@ The lattice itself is created when the fluid is attached to a system
 (``system.lb = lbf``), because it needs the box.
 """
 
+import warnings
+
 import numpy as np
 
 from . import _cellflow
 from ._params import parse, vector3, real
 from .shapes import Shape
+
+
+class LBAccuracyWarning(UserWarning):
+    """LB parameters inside the accepted range but near where the scheme stops
+    being accurate (a lattice viscosity below 1e-3, a body force that passes
+    the Mach guard within 100 steps)."""
 
 
 class LBFluid:
@@ -69,6 +77,29 @@ class LBFluid:
                                       p["max_lattice_velocity"]))
         self._core = None
         self._boundaries = []
+        self._warn_if_inaccurate()
+
+    def _warn_if_inaccurate(self):
+        # inside the accepted range (1e-4 <= nu_lu <= 5) but where the scheme
+        # is close to its limits: say so once, with the numbers
+        nu_lu = self.kinematic_viscosity * self.tau / self.agrid ** 2
+        if nu_lu < 1e-3:
+            warnings.warn(LBAccuracyWarning(
+                f"LBFluid: kinematic_viscosity*tau/agrid^2 = {nu_lu:.2g} < 1e-3: the relaxation "
+                f"time 3 nu_lu + 1/2 = {3 * nu_lu + 0.5:.4f} is within 0.003 of the stability "
+                f"limit 1/2, where the scheme amplifies under-resolved gradients; a larger tau "
+                f"or a smaller agrid keeps it accurate"), stacklevel=3)
+        # a uniform force alone accelerates a periodic fluid by f tau / rho per step
+        f = np.linalg.norm(np.asarray(self._params.ext_force_density))
+        if f > 0:
+            steps = (self._params.max_lattice_velocity * self.agrid / self.tau) * self.density / \
+                (f * self.tau)
+            if steps < 100:
+                warnings.warn(LBAccuracyWarning(
+                    f"LBFluid: ext_force_density {f:.3g} accelerates the fluid by "
+                    f"{f * self.tau / self.density:.3g} per step: without walls it passes the "
+                    f"Mach guard (max_lattice_velocity {self._params.max_lattice_velocity} "
+                    f"lattice units) after {steps:.0f} steps"), stacklevel=3)
 
     # -- parameters ---------------------------------------------------------
     agrid = property(lambda self: self._params.agrid, doc="lattice spacing")

@@ -188,3 +188,18 @@ def test_interpolated_velocity_is_exact_for_a_linear_field():
     np.testing.assert_allclose(lbf.get_interpolated_velocity(pos[3]), expected[3], atol=1e-15)
     with pytest.raises(ValueError, match="'pos' must be a 3-vector"):
         lbf.get_interpolated_velocity([1.0, 2.0])
+
+
+def test_parameters_near_the_limits_of_the_scheme_warn():
+    import warnings
+    from cellflow.lb import LBAccuracyWarning
+    with pytest.warns(LBAccuracyWarning, match=r"= 0.0005 < 1e-3.*relaxation time 3 nu_lu \+ 1/2 = 0.5015"):
+        cellflow.lb.LBFluid(agrid=1.0, tau=1.0, density=1.0, kinematic_viscosity=5e-4)
+    # u_max = 0.3 lattice units is reached after 0.3 rho / (f tau) = 30 steps
+    with pytest.warns(LBAccuracyWarning, match="after 30 steps"):
+        cellflow.lb.LBFluid(agrid=1.0, tau=1.0, density=1.0, kinematic_viscosity=0.1,
+                            ext_force_density=[0.01, 0, 0])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the ordinary range is quiet
+        cellflow.lb.LBFluid(agrid=1.0, tau=1.0, density=1.0, kinematic_viscosity=1e-3,
+                            ext_force_density=[0.003, 0, 0])  # 100 steps
