@@ -64,23 +64,23 @@ configure_file(${CMAKE_CURRENT_SOURCE_DIR}/maintainer/cellflow.in ${CMAKE_BINARY
 # the launcher in bin/, the samples and the documentation in share/.
 set(CMAKE_INSTALL_DOCDIR "share/doc/cellflow" CACHE PATH "Documentation (Debian: share/doc/<package>)")
 include(GNUInstallDirs)
-if(CMAKE_INSTALL_PREFIX STREQUAL "/usr")
-  set(CELLFLOW_DEFAULT_PYTHONDIR "lib/python3/dist-packages")
-else()
-  set(CELLFLOW_DEFAULT_PYTHONDIR
-      "lib/python${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}/dist-packages")
+set(CELLFLOW_INSTALL_PYTHONDIR "" CACHE STRING
+    "Where the cellflow package is installed, relative to the prefix (empty: Debian's place for it)")
+set(CELLFLOW_PYTHONDIR "${CELLFLOW_INSTALL_PYTHONDIR}")
+if(NOT CELLFLOW_PYTHONDIR AND CMAKE_INSTALL_PREFIX STREQUAL "/usr")
+  set(CELLFLOW_PYTHONDIR "lib/python3/dist-packages")
+elseif(NOT CELLFLOW_PYTHONDIR)
+  set(CELLFLOW_PYTHONDIR "lib/python${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}/dist-packages")
 endif()
-set(CELLFLOW_INSTALL_PYTHONDIR "${CELLFLOW_DEFAULT_PYTHONDIR}"
-    CACHE STRING "Where the cellflow package is installed, relative to the prefix")
-file(RELATIVE_PATH CELLFLOW_LAUNCHER_RELPATH "/prefix/${CMAKE_INSTALL_BINDIR}"
-     "/prefix/${CELLFLOW_INSTALL_PYTHONDIR}")
+file(RELATIVE_PATH CELLFLOW_LAUNCHER_RELPATH "${CMAKE_INSTALL_FULL_BINDIR}"
+     "${CMAKE_INSTALL_PREFIX}/${CELLFLOW_PYTHONDIR}")
 set(CELLFLOW_LAUNCHER_PYTHONPATH "$(dirname \"$(readlink -f \"$0\")\")/${CELLFLOW_LAUNCHER_RELPATH}")
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/maintainer/cellflow.in
                ${CMAKE_BINARY_DIR}/install/cellflow @ONLY)
 install(PROGRAMS ${CMAKE_BINARY_DIR}/install/cellflow DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/python/cellflow
-        DESTINATION ${CELLFLOW_INSTALL_PYTHONDIR} FILES_MATCHING PATTERN "*.py")
-install(TARGETS _cellflow LIBRARY DESTINATION ${CELLFLOW_INSTALL_PYTHONDIR}/cellflow)
+        DESTINATION ${CELLFLOW_PYTHONDIR} FILES_MATCHING PATTERN "*.py")
+install(TARGETS _cellflow LIBRARY DESTINATION ${CELLFLOW_PYTHONDIR}/cellflow)
 install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/samples/
         DESTINATION ${CMAKE_INSTALL_DATADIR}/cellflow/samples FILES_MATCHING PATTERN "*.py")
 install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})

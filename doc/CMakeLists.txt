@@ -40,3 +40,6 @@ add_test(NAME doc_html
          COMMAND ${CELLFLOW_SPHINX} -d ${CMAKE_CURRENT_BINARY_DIR}/test/doctrees
                  ${CMAKE_CURRENT_SOURCE_DIR}/sphinx ${CMAKE_CURRENT_BINARY_DIR}/test/html)
 set_tests_properties(doc_html PROPERTIES LABELS doc TIMEOUT 120)
+if(CELLFLOW_SPHINX_MISSING)
+  set_tests_properties(doc_html PROPERTIES DISABLED TRUE)
+endif()

@@ -24,14 +24,13 @@ if dpkg-query -W -f='${Status}' cellflow 2>/dev/null | grep -q "install ok insta
 fi
 SUDO=""
 [ "$(id -u)" -ne 0 ] && SUDO="sudo"
-trap '$SUDO apt-get purge -y -qq cellflow > /dev/null 2>&1 || true' EXIT
-DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "./$deb" > /dev/null
 work=$(mktemp -d)
+trap '$SUDO apt-get purge -y -qq cellflow > /dev/null 2>&1 || true; rm -rf "$work"' EXIT
+DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "./$deb" > /dev/null
 cd "$work" # away from the source and build trees
 env -u PYTHONPATH /usr/bin/python3 -c \
   "import cellflow, sys; assert cellflow.__file__.startswith('/usr/lib/python3/dist-packages/'), cellflow.__file__; print('import cellflow:', cellflow.__file__)"
 env -u PYTHONPATH /usr/bin/cellflow /usr/share/cellflow/samples/shear_flow.py --steps 300 --no-plot \
   --out "$work/out"
 test -s "$work/out/profile.dat"
-rm -rf "$work"
 echo "Debian package: installed, ran shear_flow.py from /usr/share/cellflow/samples, removed: OK"

@@ -10,6 +10,12 @@ if(CELLFLOW_SANITIZE)
                   OUTPUT_VARIABLE CELLFLOW_LIBASAN OUTPUT_STRIP_TRAILING_WHITESPACE)
   execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libstdc++.so
                   OUTPUT_VARIABLE CELLFLOW_LIBSTDCXX OUTPUT_STRIP_TRAILING_WHITESPACE)
+  foreach(lib CELLFLOW_LIBASAN CELLFLOW_LIBSTDCXX)
+    if(NOT IS_ABSOLUTE "${${lib}}" OR NOT EXISTS "${${lib}}")
+      message(FATAL_ERROR "CELLFLOW_SANITIZE: ${CMAKE_CXX_COMPILER} does not name its runtime "
+                          "library (${lib} = '${${lib}}'); the tests could not preload it")
+    endif()
+  endforeach()
   set(CELLFLOW_TEST_ENV_EXTRA
       "LD_PRELOAD=${CELLFLOW_LIBASAN} ${CELLFLOW_LIBSTDCXX}"
       "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1"

@@ -6,6 +6,7 @@
 
 #include <fcntl.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <array>
@@ -98,6 +99,27 @@ Handle extendible(hid_t parent, char const *name, std::vector<hsize_t> frame, hi
                H5Dclose, path, "create a dataset");
 }
 
+/// Refuse a dataset that is not of 8-byte values of @p type_class in @p rank
+/// dimensions (a damaged file).
+void expect_layout(hid_t dset, H5T_class_t type_class, int rank, std::string const &path,
+                   std::string const &name) {
+  Handle type(H5Dget_type(dset), H5Tclose);
+  Handle space(H5Dget_space(dset), H5Sclose);
+  if (!type.valid() || !space.valid() || H5Tget_class(type.get()) != type_class ||
+      H5Tget_size(type.get()) != 8 || H5Tget_precision(type.get()) != 64 ||
+      H5Tget_offset(type.get()) != 0 || H5Sget_simple_extent_ndims(space.get()) != rank)
+    fail(path, "damaged: " + name + " is not the dataset the writer made");
+}
+
+/// Creation properties of a fixed 1-d dataset of @p n values: one chunk
+/// with a Fletcher-32 checksum, so that damage fails to read.
+Handle checksummed(hsize_t n, std::string const &path) {
+  Handle props = check(H5Pcreate(H5P_DATASET_CREATE), H5Pclose, path, "make properties");
+  H5Pset_chunk(props.get(), 1, &n);
+  H5Pset_fletcher32(props.get());
+  return props;
+}
+
 /// A fixed-length string array attribute (H5MD's box/boundary).
 void string_array_attribute(hid_t obj, char const *name, std::vector<std::string> const &values,
                             std::string const &path) {
@@ -146,13 +168,26 @@ void reserve(hid_t file, hsize_t bytes, std::string const &path) {
   if (H5Fget_vfd_handle(file, H5P_DEFAULT, &handle) < 0 || handle == nullptr)
     return; // not a POSIX file driver: nothing to reserve through
   int const fd = *static_cast<int *>(handle);
-  struct stat st {};
-  if (fstat(fd, &st) != 0)
+  haddr_t eoa = 0; // where HDF5 writes next: the room beyond it stays reserved for later frames
+  if (H5Fget_eoa(file, &eoa) < 0)
     return;
-  int const err = posix_fallocate(fd, st.st_size, static_cast<off_t>(bytes));
+  int const err = posix_fallocate(fd, static_cast<off_t>(eoa), static_cast<off_t>(bytes));
   if (err != 0)
     throw std::runtime_error("H5MD file " + path + ": no room for the next frame (" +
                              std::strerror(err) + ")");
+}
+
+/// Cut the room that reserve() left beyond the end of the closed file.
+void trim_reserve(std::string const &path) {
+  hid_t const file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (file < 0)
+    return;
+  haddr_t eoa = 0;
+  herr_t const got = H5Fget_eoa(file, &eoa);
+  H5Fclose(file);
+  struct stat st {};
+  if (got >= 0 && stat(path.c_str(), &st) == 0 && static_cast<haddr_t>(st.st_size) > eoa)
+    (void)truncate(path.c_str(), static_cast<off_t>(eoa));
 }
 
 hsize_t first_extent(hid_t dset) {
@@ -199,6 +234,11 @@ H5mdWriter::H5mdWriter(std::string const &path, System const &system, bool appen
       m.time[k] = Handle(H5Dopen2(m.file.get(), (base + "/time").c_str(), H5P_DEFAULT), H5Dclose);
       if (!m.value[k].valid() || !m.step[k].valid() || !m.time[k].valid())
         fail(path, "is not a CellFlow H5MD trajectory (no " + base + ")");
+      // HDF5 converts what it reads to the memory type, and crashes on some
+      // damaged types: accept only what the writer made
+      expect_layout(m.value[k].get(), H5T_FLOAT, 3, path, base + "/value");
+      expect_layout(m.step[k].get(), H5T_INTEGER, 1, path, base + "/step");
+      expect_layout(m.time[k].get(), H5T_FLOAT, 1, path, base + "/time");
     }
     Handle space(H5Dget_space(m.value[0].get()), H5Sclose);
     hsize_t dims[3] = {0, 0, 0};
@@ -307,7 +347,7 @@ void H5mdWriter::create(System const &system) {
     hsize_t const n3 = 3;
     Handle edge_space = check(H5Screate_simple(1, &n3, nullptr), H5Sclose, path, "dataspace");
     Handle edges = check(H5Dcreate2(box.get(), "edges", H5T_NATIVE_DOUBLE, edge_space.get(),
-                                    H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                                    H5P_DEFAULT, checksummed(n3, path).get(), H5P_DEFAULT),
                          H5Dclose, path, "create the box");
     H5Dwrite(edges.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, system.box_l().data());
   }
@@ -316,7 +356,7 @@ void H5mdWriter::create(System const &system) {
   for (char const *name : {"species", "cell"}) {
     Handle space = check(H5Screate_simple(1, &n, nullptr), H5Sclose, path, "dataspace");
     Handle dset = check(H5Dcreate2(all.get(), name, H5T_NATIVE_INT, space.get(), H5P_DEFAULT,
-                                   H5P_DEFAULT, H5P_DEFAULT),
+                                   checksummed(n, path).get(), H5P_DEFAULT),
                         H5Dclose, path, "create a dataset");
     auto const &data = std::string(name) == "species" ? parts.type : parts.cell;
     if (n > 0)
@@ -331,7 +371,9 @@ void H5mdWriter::create(System const &system) {
   H5Fflush(m.file.get(), H5F_SCOPE_GLOBAL);
 }
 
-H5mdWriter::~H5mdWriter() = default;
+H5mdWriter::~H5mdWriter() {
+  close();
+}
 
 void H5mdWriter::write(System const &system) {
   auto &m = *m_impl;
@@ -387,7 +429,10 @@ void H5mdWriter::close() {
     m.step[k].reset();
     m.time[k].reset();
   }
+  bool const was_open = m.file.valid();
   m.file.reset();
+  if (was_open)
+    trim_reserve(m_path);
 }
 
 } // namespace cellflow::io

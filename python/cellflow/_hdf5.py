@@ -5,27 +5,35 @@ import itertools
 import numpy as np
 
 
-def chunk_problem(dset, file_size):
+def chunk_problem(dset, file_size, rows=None):
     """What is wrong with the storage of a chunked dataset, or None.
 
     HDF5 reads a chunk that its index cannot find as fill values (zeros), and
-    a chunk whose filter mask is damaged without its checksum: both would give
-    wrong values without an error. So every chunk must be there, in place, with
+    a chunk whose filter mask or filter pipeline is damaged without its
+    checksum: both would give wrong values without an error. So every chunk must be there, in place, with
     all filters applied; and an uncompressed dataset cannot be larger than the
-    file (a damaged count would otherwise allocate it)."""
+    file (a damaged count would otherwise allocate it). ``rows``: check only
+    the first ``rows`` entries along the first axis (the complete frames of a
+    trajectory; the datasets may hold a partly written one beyond them)."""
     if dset.size == 0:
         return None
     if int(dset.size) * dset.dtype.itemsize > file_size:
         return f"claims {dset.shape} values, more than the file holds"
     if dset.chunks is None:
         return "not stored in chunks"
-    expected = int(np.prod([-(-n // c) for n, c in zip(dset.shape, dset.chunks)]))
+    shape = dset.shape if rows is None else (min(rows, dset.shape[0]),) + dset.shape[1:]
+    expected = int(np.prod([-(-n // c) for n, c in zip(shape, dset.chunks)]))
     found = dset.id.get_num_chunks()
-    if found != expected:
+    if found < expected:
         return f"{found} of its {expected} chunks found"
-    # look every chunk up by its coordinates, as a read does
-    for corner in itertools.product(*(range(0, n, c) for n, c in zip(dset.shape, dset.chunks))):
+    # Look every chunk up by its coordinates, as a read does. Stored
+    # uncompressed, a chunk holds its values plus 4 bytes of Fletcher-32: a
+    # chunk of another size was written with a filter the dataset has lost.
+    stored = int(np.prod(dset.chunks)) * dset.dtype.itemsize + (4 if dset.fletcher32 else 0)
+    for corner in itertools.product(*(range(0, n, c) for n, c in zip(shape, dset.chunks))):
         info = dset.id.get_chunk_info_by_coord(corner)
         if info.byte_offset is None or info.filter_mask != 0:
             return f"the chunk at {corner} is missing or skips its checksum"
+        if info.size != stored:
+            return f"the chunk at {corner} holds {info.size} bytes, not {stored}"
     return None

@@ -24,7 +24,7 @@ import os
 import numpy as np
 
 from . import shapes as _shapes
-from ._atomic import clean_stale_temps, make_temp
+from ._atomic import clean_stale_temps, make_temp, write_all
 from ._hdf5 import chunk_problem
 from ._params import ParameterError
 
@@ -132,29 +132,26 @@ def save(system, path):
         arrays["lb/populations"], arrays["lb/force"] = pop, force
         lb_attrs = {"force_active": bool(active), "reversed": bool(reversed_),
                     "steps": int(steps)}
+    # The HDF5 image is made in memory and written with plain writes: HDF5
+    # 1.10 does not survive a write that fails (closing the file afterwards
+    # crashes), while a full disk or a quota is a plain OSError here.
+    with h5py.File(f"{path}.image", "w", driver="core", backing_store=False) as f:
+        f.attrs["format"] = FORMAT
+        f.attrs["version"] = VERSION
+        f.attrs["setup"] = json.dumps(setup)
+        for name, data in arrays.items():
+            data = np.asarray(data)
+            f.create_dataset(name, data=data, fletcher32=data.size > 0,
+                             chunks=True if data.size > 0 else None)
+        if lb_attrs is not None:
+            f["lb"].attrs.update(lb_attrs)
+        f.flush()
+        image = f.id.get_file_image()
+    del arrays
     clean_stale_temps(path)  # left by a save that was killed
     fd, tmp = make_temp(path)
     try:
-        # Reserve the room first: HDF5 (1.10) does not survive a failed write
-        # (closing the file afterwards crashes), so a full disk, a quota or a
-        # file size limit must show here, as a plain OSError, before it starts.
-        # (Space taken by another process in the moment between is not covered.)
-        room = int(1.01 * sum(np.asarray(a).nbytes for a in arrays.values())) + (1 << 20)
-        try:
-            os.posix_fallocate(fd, 0, room)
-        finally:
-            os.close(fd)
-        with h5py.File(tmp, "w", userblock_size=_USERBLOCK) as f:
-            f.attrs["format"] = FORMAT
-            f.attrs["version"] = VERSION
-            f.attrs["setup"] = json.dumps(setup)
-            for name, data in arrays.items():
-                data = np.asarray(data)
-                f.create_dataset(name, data=data, fletcher32=data.size > 0,
-                                 chunks=True if data.size > 0 else None)
-            if lb_attrs is not None:
-                f["lb"].attrs.update(lb_attrs)
-        _seal(tmp)
+        write_all(fd, _header(image) + image)
         os.replace(tmp, path)
     except BaseException as e:
         if os.path.exists(tmp):
@@ -163,6 +160,8 @@ def save(system, path):
             raise CheckpointError(f"checkpoint {path}: cannot be written ({e}); the previous "
                                   f"checkpoint, if any, is unchanged") from None
         raise
+    finally:
+        os.close(fd)
 
 
 def load(path):
@@ -212,43 +211,52 @@ def load(path):
                               f"({type(e).__name__}: {e})") from None
 
 
-def _image_digest(fh):
-    """SHA-256 (hex) and length of everything after the user block."""
-    fh.seek(_USERBLOCK)
-    h, length = hashlib.sha256(), 0
-    while chunk := fh.read(1 << 24):
-        h.update(chunk)
-        length += len(chunk)
-    return h.hexdigest(), length
+def _header(image):
+    """The user block that goes before an HDF5 image: the magic line, the
+    image's SHA-256 and length, padded to 512 bytes (HDF5 finds the
+    superblock after it)."""
+    line = _MAGIC + f"{hashlib.sha256(image).hexdigest()} {len(image)}\n".encode()
+    return line.ljust(_USERBLOCK, b"\0")
 
 
 def _seal(path):
-    """Write the checksum of the HDF5 image into the user block, and sync."""
-    with open(path, "rb+") as fh:
-        digest, length = _image_digest(fh)
-        fh.seek(0)
-        fh.write(_MAGIC + f"{digest} {length}\n".encode())
-        fh.flush()
-        os.fsync(fh.fileno())
+    """Put the user block with the checksum in front of an HDF5 file that has
+    none (tests use it to make files as a future CellFlow would)."""
+    with open(path, "rb") as fh:
+        data = fh.read()
+    if data.startswith(_MAGIC):
+        data = data[_USERBLOCK:]
+    with open(path, "wb") as fh:
+        fh.write(_header(data) + data)
 
 
 def _verify_seal(path):
     """True if the file carries a version-3 checksum and it matches; False
-    for a file without one (versions 1 and 2); CheckpointError if it does not
-    match, before HDF5 parses any of it."""
-    with open(path, "rb") as fh:
-        head = fh.read(_USERBLOCK)
-        if not head.startswith(_MAGIC):
-            return False
-        try:
-            digest, length = head[len(_MAGIC):].split(b"\n", 1)[0].decode().split()
-            length = int(length)
-        except (UnicodeDecodeError, ValueError):
-            raise CheckpointError(f"checkpoint {path}: damaged (its checksum cannot be "
-                                  f"read)") from None
-        if (digest, length) != _image_digest(fh):
-            raise CheckpointError(f"checkpoint {path}: damaged (the content does not match "
-                                  f"its SHA-256; truncated or overwritten?)")
+    for an HDF5 file without one (versions 1 and 2); CheckpointError if it
+    does not match or the file is neither, before HDF5 parses any of it."""
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(_USERBLOCK)
+            if not head.startswith(_MAGIC):
+                if head.startswith(b"\x89HDF\r\n\x1a\n"):
+                    return False
+                raise CheckpointError(f"checkpoint {path}: not a readable HDF5 file (truncated "
+                                      f"or damaged?)")
+            try:
+                digest, length = head[len(_MAGIC):].split(b"\n", 1)[0].decode().split()
+                length = int(length)
+            except (UnicodeDecodeError, ValueError):
+                raise CheckpointError(f"checkpoint {path}: damaged (its checksum cannot be "
+                                      f"read)") from None
+            h, read = hashlib.sha256(), 0
+            while chunk := fh.read(1 << 24):
+                h.update(chunk)
+                read += len(chunk)
+    except OSError as e:
+        raise CheckpointError(f"checkpoint {path}: cannot be read ({e.strerror})") from None
+    if (digest, length) != (h.hexdigest(), read):
+        raise CheckpointError(f"checkpoint {path}: damaged (the content does not match its "
+                              f"SHA-256; truncated or overwritten?)")
     return True
 
 

@@ -110,9 +110,16 @@ def read_trajectory(path):
                 raise TrajectoryError(f"trajectory {path}: claims {frames} frames of {n} "
                                       f"particles, more than the file holds (damaged?)")
             for (e, d), dset in datasets.items():
-                problem = chunk_problem(dset, os.path.getsize(path))
+                problem = chunk_problem(dset, os.path.getsize(path), rows=frames)
                 if problem is not None:
                     raise TrajectoryError(f"trajectory {path}: damaged ({e}/{d}: {problem})")
+            for name in ("species", "cell", "box/edges"):  # chunked since checksums came in
+                dset = group[name]
+                problem = chunk_problem(dset, os.path.getsize(path)) if dset.chunks else None
+                if problem is None and dset.chunks and not dset.fletcher32:
+                    problem = "stored without its checksum"
+                if problem is not None:
+                    raise TrajectoryError(f"trajectory {path}: damaged ({name}: {problem})")
             out = {"step": datasets["position", "step"][:frames],
                    "time": datasets["position", "time"][:frames],
                    "species": group["species"][()], "cell": group["cell"][()],
@@ -121,7 +128,8 @@ def read_trajectory(path):
                 out[e] = datasets[e, "value"][:frames]
     except TrajectoryError:
         raise
-    except (OSError, KeyError, ValueError, TypeError, IndexError) as e:
+    except (OSError, KeyError, ValueError, TypeError, IndexError, AttributeError,
+            RuntimeError) as e:
         raise TrajectoryError(f"trajectory {path}: not a readable CellFlow H5MD file "
                               f"(damaged or truncated?): {e}") from None
     # a frame that a damaged index cannot find reads as the fill value (NaN,

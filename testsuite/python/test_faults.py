@@ -19,6 +19,7 @@ a bitwise comparison.
 
 import os
 import pathlib
+import select
 import signal
 import subprocess
 import sys
@@ -105,6 +106,9 @@ def start(workdir, source):
 def wait_for(process, line, timeout=120):
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
+        ready, _, _ = select.select([process.stdout], [], [], deadline - time.monotonic())
+        if not ready:
+            break
         got = process.stdout.readline()
         if got.strip() == line:
             return
@@ -141,11 +145,15 @@ def test_kill_during_checkpoint_save(workdir, point):
     for _ in range(20):  # a save that ends before the kill point: aim at the next one
         wait_for(writer, "saving")
         seen = False
+        deadline = time.monotonic() + 60
         while hit is None:
+            assert writer.poll() is None, f"the writer died (exit code {writer.poll()})"
+            assert time.monotonic() < deadline, "a save took more than 60 s"
             temps = list(workdir.glob("run.chk.*.tmp"))
             if not temps:
                 if seen:
                     break  # that save completed
+                time.sleep(1e-4)  # leave the writer its core
                 continue
             seen = True
             try:

@@ -1,6 +1,6 @@
 """Fuzzing the readers: damaged mesh files, checkpoints and trajectories.
 
-Seeded and bounded in time. Each case is a valid file with one kind of
+Seeded, with a fixed number of cases per reader. Each case is a valid file with one kind of
 damage: bytes flipped or overwritten, the file cut short, lines dropped or
 repeated, fields replaced by huge counts, NaN, inf or words. Loading it must
 either succeed (the damage hit something unused, or a value that is still
@@ -14,7 +14,7 @@ give a silently wrong state.
 
 Each reader runs in a subprocess with a time limit, so that a crash or a
 hang is reported with the seed and the case instead of killing the test run.
-``CELLFLOW_FUZZ_SECONDS`` (default 15 per reader) sets the budget.
+``CELLFLOW_FUZZ_SCALE`` multiplies the numbers of cases (e.g. 20 for a long run).
 """
 
 import os
@@ -24,12 +24,16 @@ import textwrap
 
 import pytest
 
-SECONDS = float(os.environ.get("CELLFLOW_FUZZ_SECONDS", "15"))
+# a fixed number of cases per reader (the same cases on any machine), and a
+# time limit that only catches a hang; CELLFLOW_FUZZ_SCALE multiplies the counts
+SCALE = float(os.environ.get("CELLFLOW_FUZZ_SCALE", "1"))
+CASES = {"mesh": 5000, "checkpoint": 5000, "trajectory": 2000}
+SECONDS = 300.0
 
 COMMON = textwrap.dedent('''
     import os, sys, time, traceback
     import numpy as np
-    SEED, SECONDS = int(sys.argv[1]), float(sys.argv[2])
+    SEED, CASES, SECONDS = int(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3])
     rng = np.random.default_rng(SEED)
     WORDS = [b"nan", b"inf", b"-inf", b"1e308", b"-1e308", b"99999999999999999999", b"x",
              b"-1", b"0", b"", b"1e-320", b"3.5", b"\\xff\\xfe", b"2147483648"]
@@ -73,7 +77,9 @@ COMMON = textwrap.dedent('''
         deadline = time.monotonic() + SECONDS
         counts = {"loaded": 0, "refused": 0}
         case = 0
-        while time.monotonic() < deadline:
+        while case < CASES:
+            if time.monotonic() > deadline:
+                sys.exit(f"only {case} of {CASES} cases within {SECONDS} s")
             case += 1
             make_case()
             try:
@@ -177,7 +183,8 @@ def test_fuzz(reader, tmp_path):
     script.write_text(source)
     env = dict(os.environ, OMP_NUM_THREADS="1")
     try:
-        out = subprocess.run([sys.executable, str(script), "2026", str(SECONDS)], cwd=tmp_path,
+        out = subprocess.run([sys.executable, str(script), "2026", str(int(SCALE * CASES[reader])),
+                              str(SECONDS)], cwd=tmp_path,
                              env=env, capture_output=True, text=True, timeout=SECONDS + 120)
     except subprocess.TimeoutExpired:
         pytest.fail(f"{reader}: a case hung (no result within {SECONDS + 120} s)")

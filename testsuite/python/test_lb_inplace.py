@@ -131,10 +131,9 @@ def test_version_2_checkpoints_without_a_checksum_load(tmp_path):
     system.integrator.run(3)
     path = tmp_path / "run.chk"
     checkpoint.save(system, path)
+    path.write_bytes(path.read_bytes()[512:])  # the HDF5 image alone, no user block
     with h5py.File(path, "r+") as f:
         f.attrs["version"] = 2
-    with open(path, "r+b") as fh:
-        fh.write(bytes(512))  # no seal
     restored = checkpoint.load(path)
     assert np.array_equal(restored.lb._core.raw_state()[0], lbf._core.raw_state()[0])
     with h5py.File(path, "r+") as f:
