@@ -21,11 +21,11 @@ import os
 import numpy as np
 
 import cellflow
-from cellflow import stability
+from cellflow import calibration, stability
 from cellflow.oif import OifCell, OifCellType
 
 MESHES = os.path.join(os.path.dirname(__file__), "..", "..", "..", "shared", "meshes")
-PAPER = dict(ks=1.0, kb=0.5, kal=0.2, kag=5.0, kv=10.0)
+PAPER = calibration.REFERENCE_MODULI  # the paper's moduli of the reference sphere
 CASES = [(2.0, 0.13), (2.0, 0.15), (2.0, 0.17), (2.3, 0.25), (2.5, 0.25), (3.0, 0.25),
          (3.37, 0.25), (3.37, 0.27), (3.37, 0.29), (3.37, 0.31), (3.37, 0.33), (6.0, 0.75),
          (6.0, 0.95), (2.81, 0.25), (2.81, 0.35), (2.81, 0.5), (2.81, 1.0)]
