@@ -151,7 +151,8 @@ def save(system, path):
     clean_stale_temps(path)  # left by a save that was killed
     fd, tmp = make_temp(path)
     try:
-        write_all(fd, _header(image) + image)
+        write_all(fd, _header(image))
+        write_all(fd, image)  # (not joined: that would be one more copy of the state)
         os.replace(tmp, path)
     except BaseException as e:
         if os.path.exists(tmp):
