@@ -13,6 +13,8 @@ cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCELLFLOW_SANITIZE=O
 cmake --build build-asan -j "$(nproc)" >> build-asan.log 2>&1 || { tail -50 build-asan.log; exit 1; }
 echo "Built the sanitizer build in $(( $(date +%s) - start )) s"
 cd build-asan
-# the samples' and ESPResSo scripts' physics runs are the plain build's job
-ctest --output-on-failure -j "$(nproc)" -L "cpp|python" -E "python_test_(samples|readme)|^samples_" "$@"
+# The ESPResSo scripts and the README are the plain build's job, and so is
+# test_faults: its 45 MB saves, which it times to kill them, take minutes
+# when every allocation of the interpreter goes through ASan.
+ctest --output-on-failure -j "$(nproc)" -L "cpp|python" -E "python_test_(readme|faults)" "$@"
 echo "Sanitizer run: $(( $(date +%s) - start )) s"

@@ -18,8 +18,13 @@ if(CELLFLOW_SANITIZE)
   endforeach()
   set(CELLFLOW_TEST_ENV_EXTRA
       "LD_PRELOAD=${CELLFLOW_LIBASAN} ${CELLFLOW_LIBSTDCXX}"
-      "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1"
-      "UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1")
+      # HDF5 asks malloc for absurd sizes when it reads a damaged file and
+      # handles the NULL; ASan would abort instead
+      "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1:allocator_may_return_null=1"
+      "UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1"
+      # the interpreter's allocations go through ASan too (10-50x slower):
+      # a tenth of the fuzz cases
+      "CELLFLOW_FUZZ_SCALE=0.1")
 endif()
 set(CELLFLOW_PYTHON_TEST_ENV "PYTHONPATH=${CMAKE_BINARY_DIR}/python"
     "CELLFLOW_SOURCE_DIR=${CMAKE_SOURCE_DIR}" ${CELLFLOW_TEST_ENV_EXTRA})

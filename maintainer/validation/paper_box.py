@@ -10,9 +10,9 @@ steady-state test of calibration.terminal_velocity (the halves of the last
 40 samples agree within 1e-3) holds or ``--hours`` have passed.
 
 Cost here: 70 ms per step on 2 threads, 117 ms on one (ESPResSo 4.2 at
-5-7.6 MLUPS: about 1.3 s). The velocity settles on the viscous time of the
-box, (L/2)^2 / nu = 6,700 us = 67,000 steps, so expect a few of them:
-about 4 hours on 2 threads.
+5-7.6 MLUPS: about 1.3 s). The steady-state test held at 1.32 ms (13,200
+steps, 36 minutes on 2 threads): v = 0.003443 m/s, -0.22% of Stokes
+(doc/coupling.md).
 
 Usage: ./build/cellflow maintainer/validation/paper_box.py --out /work/paper_box [--hours 2.5]
 Keep OUT outside the work tree (1.6 GB per checkpoint).
