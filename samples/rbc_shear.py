@@ -95,9 +95,6 @@ def build(shear_rate, xi_factor=1.0, node_mass=1.0, xi_ref=XI_REF, viscosity=ETA
     return system, cell, xi
 
 
-membrane_frequency = analysis.membrane_angular_velocity  # about y, rad per time unit
-
-
 def run(shear_rate, strain, xi_factor=1.0, node_mass=1.0, progress=True):
     """Time series (t in ms, f in rad/s, inclination in degrees, D)."""
     system, cell, xi = build(shear_rate, xi_factor, node_mass)
@@ -106,7 +103,7 @@ def run(shear_rate, strain, xi_factor=1.0, node_mass=1.0, progress=True):
     rows = []
     while system.time < total_us - 1e-9:
         system.integrator.run(chunk)
-        rows.append((system.time / 1000, membrane_frequency(cell) * 1e6,
+        rows.append((system.time / 1000, analysis.membrane_angular_velocity(cell) * 1e6,
                      cell.inclination_angle(0, 2), cell.taylor_deformation(plane=(0, 2))))
         if progress and len(rows) % 10 == 0:
             t, f, angle, d = rows[-1]
@@ -155,7 +152,7 @@ def run_to_steady_state(shear_rate, xi_factor=1.0, xi_ref=XI_REF, viscosity=ETA,
     while True:
         system.integrator.run(steps)
         strain.append(system.time * 1e-6 * shear_rate)
-        freq.append(membrane_frequency(cell) * 1e6)
+        freq.append(analysis.membrane_angular_velocity(cell) * 1e6)
         angle.append(cell.inclination_angle(0, 2))
         deform.append(cell.taylor_deformation(plane=(0, 2)))
         pos.append(cell.nodes.pos[markers] - cell.get_origin())

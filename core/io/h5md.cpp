@@ -205,6 +205,34 @@ struct H5mdWriter::Impl {
   Handle file;
   std::array<Handle, 3> value, step, time;
   int n = 0;
+
+  /// The nine per-frame datasets.
+  std::array<hid_t, 9> datasets() const {
+    return {value[0].get(), step[0].get(),  time[0].get(), value[1].get(), step[1].get(),
+            time[1].get(),  value[2].get(), step[2].get(), time[2].get()};
+  }
+  /// The frames that every dataset holds (a writer killed in the middle of a
+  /// frame can leave them with different lengths).
+  hsize_t complete_frames() const {
+    hsize_t frames = first_extent(step[0].get());
+    for (hid_t d : datasets())
+      frames = std::min(frames, first_extent(d));
+    return frames;
+  }
+  /// Give every dataset @p frames frames; false if HDF5 refused one.
+  bool set_frames(hsize_t frames) const {
+    bool ok = true;
+    for (hid_t d : datasets()) {
+      Handle space(H5Dget_space(d), H5Sclose);
+      hsize_t dims[3] = {0, 0, 0};
+      H5Sget_simple_extent_dims(space.get(), dims, nullptr);
+      if (dims[0] != frames) {
+        dims[0] = frames;
+        ok = H5Dset_extent(d, dims) >= 0 && ok;
+      }
+    }
+    return ok;
+  }
 };
 
 H5mdWriter::H5mdWriter(std::string const &path, System const &system, bool append_mode,
@@ -259,10 +287,7 @@ H5mdWriter::H5mdWriter(std::string const &path, System const &system, bool appen
     // different lengths: the complete frames are those that every dataset
     // holds. After a restart from a checkpoint the file may also hold frames
     // beyond the restart step: drop both, so that the steps stay increasing.
-    hsize_t frames = first_extent(m.step[0].get());
-    for (int k = 0; k < 3; ++k)
-      for (hid_t d : {m.value[k].get(), m.step[k].get(), m.time[k].get()})
-        frames = std::min(frames, first_extent(d));
+    hsize_t const frames = m.complete_frames();
     // every frame stores 3 x n x 3 doubles: a larger count is a damaged file
     auto const file_bytes = static_cast<hsize_t>(fs::file_size(p));
     if (frames > file_bytes / (72 * static_cast<hsize_t>(m.n)))
@@ -287,17 +312,8 @@ H5mdWriter::H5mdWriter(std::string const &path, System const &system, bool appen
     hsize_t keep = 0;
     while (keep < frames && steps[keep] < system.steps())
       ++keep;
-    for (int k = 0; k < 3; ++k)
-      for (hid_t d : {m.value[k].get(), m.step[k].get(), m.time[k].get()}) {
-        Handle space(H5Dget_space(d), H5Sclose);
-        hsize_t dims[3] = {0, 0, 0};
-        H5Sget_simple_extent_dims(space.get(), dims, nullptr);
-        if (dims[0] != keep) {
-          dims[0] = keep;
-          if (H5Dset_extent(d, dims) < 0)
-            fail(path, "cannot drop its incomplete or later frames");
-        }
-      }
+    if (!m.set_frames(keep))
+      fail(path, "cannot drop its incomplete or later frames");
     return;
   }
   if (exists && !overwrite)
@@ -405,14 +421,7 @@ void H5mdWriter::write(System const &system) {
   } catch (std::runtime_error const &) {
     // keep the datasets of equal length: drop the incomplete frame (best
     // effort; a reader takes the frames that every dataset holds anyway)
-    for (int k = 0; k < 3; ++k)
-      for (hid_t d : {m.value[k].get(), m.step[k].get(), m.time[k].get()}) {
-        Handle space(H5Dget_space(d), H5Sclose);
-        hsize_t dims[3] = {0, 0, 0};
-        H5Sget_simple_extent_dims(space.get(), dims, nullptr);
-        dims[0] = before;
-        H5Dset_extent(d, dims);
-      }
+    m.set_frames(before);
     throw;
   }
 }
