@@ -64,6 +64,7 @@ void System::clear_particles() {
   m_cells.clear();
   m_forces_valid = false;
   m_nonbonded.invalidate_pairs();
+  m_contacts.invalidate();
 }
 
 int System::add_cell(std::shared_ptr<oif::CellType const> type, Vector3d const &origin,
@@ -82,6 +83,7 @@ int System::add_cell(std::shared_ptr<oif::CellType const> type, Vector3d const &
     m_particles.add(rotation * node + origin, Vector3d::Zero(), node_mass, particle_type, id);
   m_cells.push_back({std::move(type), first});
   m_forces_valid = false;
+  m_contacts.invalidate();
   return id;
 }
 
@@ -90,6 +92,17 @@ oif::Cell const &System::cell(int id) const {
     require(false, "System", "cell", ("a cell id in 0.." + std::to_string(n_cells() - 1)).c_str(),
             id);
   return m_cells[id];
+}
+
+void System::set_cell_type(int id, std::shared_ptr<oif::CellType const> type) {
+  require(static_cast<bool>(type), "OifCell", "cell_type", "an OifCellType", "None");
+  auto const &old = cell(id).type->mesh();
+  require(type->mesh().n_nodes() == old.n_nodes() && type->mesh().triangles() == old.triangles(),
+          "OifCell", "cell_type", "a type with the same mesh (nodes and triangles)",
+          type->mesh().n_nodes());
+  m_cells[id].type = std::move(type);
+  m_forces_valid = false;
+  m_contacts.invalidate();
 }
 
 bonded::CellView System::cell_view(int id) const {

@@ -62,6 +62,11 @@ public:
   int n_cells() const { return static_cast<int>(m_cells.size()); }
   std::vector<oif::Cell> const &cells() const { return m_cells; }
   oif::Cell const &cell(int id) const;
+  /// Gives cell @p id another type with the same mesh (the same triangles):
+  /// its nodes stay where they are, and its membrane now relaxes toward the
+  /// new type's reference shape (used to grow cells, see seed_cells()).
+  /// @throws std::invalid_argument if the meshes differ.
+  void set_cell_type(int id, std::shared_ptr<oif::CellType const> type);
   /// The view the membrane force terms see of cell @p id.
   bonded::CellView cell_view(int id) const;
   /// Membrane forces only (no external, repulsive or thermostat forces) of cell @p id.
@@ -78,7 +83,11 @@ public:
   /// @throws std::invalid_argument if it reaches beyond half the box.
   void set_membrane_contact(int type1, int type2, nonbonded::SoftSphere const &ia);
   /// Verlet skin of the pair list (negative: the default, a quarter of the range).
-  void set_skin(double skin) { m_nonbonded.set_skin(skin); }
+  /// The membrane contacts keep a Verlet list with the same skin.
+  void set_skin(double skin) {
+    m_nonbonded.set_skin(skin);
+    m_contacts.set_skin(skin);
+  }
   void set_langevin(std::optional<Langevin> thermostat);
   std::optional<Langevin> const &langevin() const { return m_langevin; }
   /// Couples all particles to the LB fluid (needs a fluid when the run starts).

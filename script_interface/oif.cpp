@@ -115,6 +115,7 @@ void bind_oif(py::module_ &m, py::class_<System, std::shared_ptr<System>> &c) {
   c.def("add_cell", &System::add_cell, py::arg("cell_type"), py::arg("origin"), py::arg("rotation"),
         py::arg("particle_mass"), py::arg("particle_type"))
       .def_property_readonly("n_cells", &System::n_cells)
+      .def("set_cell_type", &System::set_cell_type, py::arg("cell_id"), py::arg("cell_type"))
       .def("cell_first_particle", [](System const &s, int id) { return s.cell(id).first_particle; })
       .def("cell_elastic_forces",
            [](System const &s, int id) { return to_rows(s.cell_elastic_forces(id)); })

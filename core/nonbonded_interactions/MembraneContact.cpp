@@ -1,6 +1,7 @@
 #include "nonbonded_interactions/MembraneContact.hpp"
 
 #include "utils/errors.hpp"
+#include "utils/parallel.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -134,6 +135,7 @@ private:
 void MembraneContacts::set(int t1, int t2, SoftSphere const &ia) {
   require(t1 >= 0 && t2 >= 0, "membrane_contact", "types", "two types >= 0", std::min(t1, t2));
   m_pairs.insert_or_assign(std::minmax(t1, t2), ia);
+  m_valid = false;
 }
 
 std::optional<SoftSphere> MembraneContacts::get(int t1, int t2) const {
@@ -148,14 +150,40 @@ double MembraneContacts::max_range() const {
   return range;
 }
 
-std::vector<MembraneContacts::Contact> const &
-MembraneContacts::contacts(Particles const &p, std::vector<oif::Cell> const &cells,
-                           Vector3d const &box) const {
-  m_contacts.clear();
+void MembraneContacts::set_skin(double skin) {
+  require(std::isfinite(skin), "cell_system", "skin", ">= 0 (or negative for the default)", skin);
+  m_skin = skin;
+  m_valid = false;
+}
+
+bool MembraneContacts::candidates_are_current(Particles const &p,
+                                              std::vector<oif::Cell> const &cells) const {
+  int const n = p.size();
+  if (!m_valid || static_cast<int>(m_built_at.size()) != n || m_built_cells.size() != cells.size())
+    return false;
+  for (std::size_t id = 0; id < cells.size(); ++id)
+    if (m_built_cells[id] != cells[id].first_particle)
+      return false;
+  double const limit2 = 0.25 * m_built_skin * m_built_skin;
+  return first_index(n, [&](int i) { return (p.pos[i] - m_built_at[i]).squaredNorm() > limit2; }) ==
+         n;
+}
+
+void MembraneContacts::find_candidates(Particles const &p, std::vector<oif::Cell> const &cells,
+                                       Vector3d const &box) const {
+  m_node_candidates.clear();
+  m_near_triangles.clear();
+  m_edge_candidates.clear();
+  m_built_at = p.pos;
+  m_built_cells.clear();
+  for (auto const &c : cells)
+    m_built_cells.push_back(c.first_particle);
+  m_built_skin = skin();
+  m_valid = true;
   double const range = max_range();
   int const n_cells = static_cast<int>(cells.size());
   if (range <= 0. || n_cells < 2)
-    return m_contacts;
+    return;
   // dense table of the interactions by the types present
   int types = 0;
   for (int t : p.type)
@@ -184,10 +212,14 @@ MembraneContacts::contacts(Particles const &p, std::vector<oif::Cell> const &cel
     for (auto const &e : mesh.edges())
       reach = std::max(reach, (p.pos[first + e.b] - p.pos[first + e.c]).norm());
   }
-  // a node within range of a triangle is within range + reach of its
-  // centroid (reach: the longest edge bounds a centroid-corner distance);
-  // two edges within range have midpoints within range + reach
-  double const margin = range + reach;
+  // Now, a node within range of a triangle is within range + r of its
+  // centroid (r: its largest centroid-corner distance), and two edges within
+  // range have midpoints within range + h1 + h2 (their half lengths). While
+  // no node moves more than skin/2, the distance between two such points
+  // changes by less than the skin, and r (or h1 + h2) grows by less than the
+  // skin. The bins and bounding boxes use the longest edge, which bounds r
+  // and h1 + h2.
+  double const margin = range + reach + 2. * m_built_skin;
   auto const nodes_of = [&](int id) {
     return std::pair<int, int>{cells[id].first_particle,
                                cells[id].first_particle + cells[id].type->mesh().n_nodes()};
@@ -219,12 +251,16 @@ MembraneContacts::contacts(Particles const &p, std::vector<oif::Cell> const &cel
       // --- nodes of A against the triangles of B --------------------------
       m_triangles.clear();
       m_centres.clear();
+      m_radii.clear();
       for (auto const &t : mesh_b.triangles()) {
-        Vector3d const centroid =
-            (at_b(b_first + t[0]) + at_b(b_first + t[1]) + at_b(b_first + t[2])) / 3.;
+        Vector3d const u = at_b(b_first + t[0]), v = at_b(b_first + t[1]), w = at_b(b_first + t[2]);
+        Vector3d const centroid = (u + v + w) / 3.;
         if (in_overlap(centroid)) {
           m_triangles.push_back({b_first + t[0], b_first + t[1], b_first + t[2]});
           m_centres.push_back(centroid);
+          m_radii.push_back(
+              std::sqrt(std::max({(u - centroid).squaredNorm(), (v - centroid).squaredNorm(),
+                                  (w - centroid).squaredNorm()})));
         }
       }
       if (!m_triangles.empty()) {
@@ -233,36 +269,20 @@ MembraneContacts::contacts(Particles const &p, std::vector<oif::Cell> const &cel
           Vector3d const &x = p.pos[i];
           if (!in_overlap(x))
             continue;
-          std::optional<Contact> best;
-          bool inside = false; // on the inner side of the nearest triangle's interior
+          m_found.clear();
           bins.near(x, [&](int t) {
-            if ((x - m_centres[t]).squaredNorm() >= margin * margin)
-              return;
-            auto const &tri = m_triangles[t];
-            Vector3d const a = at_b(tri[0]), b = at_b(tri[1]), c = at_b(tri[2]);
-            bool interior = false;
-            Vector3d const w = nearest_on_triangle(x, a, b, c, interior);
-            Vector3d const q = w[0] * a + w[1] * b + w[2] * c;
-            double const dist = (x - q).norm();
-            if (dist >= ia->range() || (best && best->d + ia->offset <= dist))
-              return; // out of range, or a nearer triangle of B is known
-            // outward normal (b - a) x (c - a)
-            inside = interior && (x - q).dot((b - a).cross(c - a)) < 0.;
-            best = Contact{{i, tri[0], tri[1], tri[2]},
-                           {1., -w[0], -w[1], -w[2]},
-                           (x - q) / dist,
-                           dist - ia->offset,
-                           ia};
+            double const within = range + m_radii[t] + 2. * m_built_skin;
+            if ((x - m_centres[t]).squaredNorm() < within * within)
+              m_found.push_back(t);
           });
-          if (best) {
-            // only the nearest triangle decides: near a fold of B a node
-            // outside may lie below the plane of another triangle
-            if (inside)
-              crossed(i, ca, cb, -(best->d + ia->offset), "has crossed the membrane");
-            if (best->d <= 0.)
-              crossed(i, ca, cb, best->d, "is within the offset of the membrane");
-            m_contacts.push_back(*best);
-          }
+          if (m_found.empty())
+            continue;
+          std::sort(m_found.begin(), m_found.end()); // B's triangle order
+          int const begin = static_cast<int>(m_near_triangles.size());
+          for (int t : m_found)
+            m_near_triangles.push_back(m_triangles[t]);
+          m_node_candidates.push_back(
+              {i, ca, cb, begin, static_cast<int>(m_near_triangles.size()), shift, ia});
         }
       }
 
@@ -271,11 +291,14 @@ MembraneContacts::contacts(Particles const &p, std::vector<oif::Cell> const &cel
         continue;
       m_edges.clear();
       m_centres.clear();
+      m_radii.clear();
       for (auto const &e : mesh_b.edges()) {
-        Vector3d const mid = 0.5 * (at_b(b_first + e.b) + at_b(b_first + e.c));
+        Vector3d const u = at_b(b_first + e.b), v = at_b(b_first + e.c);
+        Vector3d const mid = 0.5 * (u + v);
         if (in_overlap(mid)) {
           m_edges.push_back({b_first + e.b, b_first + e.c});
           m_centres.push_back(mid);
+          m_radii.push_back(0.5 * (u - v).norm());
         }
       }
       if (m_edges.empty())
@@ -283,32 +306,127 @@ MembraneContacts::contacts(Particles const &p, std::vector<oif::Cell> const &cel
       Bins const bins(m_centres, margin, box);
       int const a_first = cells[ca].first_particle;
       for (auto const &e : cells[ca].type->mesh().edges()) {
-        Vector3d const &a1 = p.pos[a_first + e.b], &b1 = p.pos[a_first + e.c];
-        Vector3d const mid = 0.5 * (a1 + b1);
+        Vector3d const &u = p.pos[a_first + e.b], &v = p.pos[a_first + e.c];
+        Vector3d const mid = 0.5 * (u + v);
         if (!in_overlap(mid))
           continue;
+        double const half = 0.5 * (u - v).norm();
+        m_found.clear();
         bins.near(mid, [&](int f) {
-          if ((mid - m_centres[f]).squaredNorm() >= margin * margin)
-            return;
-          auto const &e2 = m_edges[f];
-          Vector3d const a2 = at_b(e2[0]), b2 = at_b(e2[1]);
-          auto const [s, t] = nearest_on_segments(a1, b1, a2, b2);
-          if (!(s > 0. && s < 1. && t > 0. && t < 1.))
-            return; // an end is nearest: the node-triangle case
-          Vector3d const diff = (a1 + s * (b1 - a1)) - (a2 + t * (b2 - a2));
-          double const dist = diff.norm();
-          if (dist >= ia->range())
-            return;
-          if (dist - ia->offset <= 0.)
-            crossed(a_first + e.b, ca, cb, dist - ia->offset, "has an edge through an edge");
-          m_contacts.push_back({{a_first + e.b, a_first + e.c, e2[0], e2[1]},
-                                {1. - s, s, -(1. - t), -t},
-                                diff / dist,
-                                dist - ia->offset,
-                                ia});
+          double const within = range + half + m_radii[f] + 2. * m_built_skin;
+          if ((mid - m_centres[f]).squaredNorm() < within * within)
+            m_found.push_back(f);
         });
+        std::sort(m_found.begin(), m_found.end()); // B's edge order
+        for (int f : m_found)
+          m_edge_candidates.push_back(
+              {{a_first + e.b, a_first + e.c}, m_edges[f], ca, cb, shift, ia});
       }
     }
+}
+
+template <typename Eval> void MembraneContacts::collect(int n, Eval const &eval) const {
+  // contiguous parts of [0, n), one per thread, each appending to its own
+  // list; the lists are joined in order, so the contacts and their order do
+  // not depend on the number of threads
+  int const parts = run_parallel(n) ? omp_get_max_threads() : 1;
+  m_part_contacts.resize(static_cast<std::size_t>(parts));
+  auto const part = [&](int t) {
+    auto &out = m_part_contacts[t];
+    out.clear();
+    int const end = static_cast<int>(static_cast<long long>(n) * (t + 1) / parts);
+    for (int k = static_cast<int>(static_cast<long long>(n) * t / parts); k < end; ++k)
+      if (!eval(k, out, false))
+        return k;
+    return n;
+  };
+  int failed = n;
+  if (parts > 1) {
+#pragma omp parallel for schedule(static) reduction(min : failed) num_threads(parts)
+    for (int t = 0; t < parts; ++t)
+      failed = std::min(failed, part(t));
+  } else {
+    failed = part(0);
+  }
+  if (failed < n) // again, outside the parallel region: it throws the error
+    eval(failed, m_contacts, true);
+  for (auto const &out : m_part_contacts)
+    m_contacts.insert(m_contacts.end(), out.begin(), out.end());
+}
+
+std::vector<MembraneContacts::Contact> const &
+MembraneContacts::contacts(Particles const &p, std::vector<oif::Cell> const &cells,
+                           Vector3d const &box) const {
+  if (!candidates_are_current(p, cells))
+    find_candidates(p, cells, box);
+  m_contacts.clear();
+  // each node against the nearest triangle of the other cell within range;
+  // false (or with report, the error) if it has crossed
+  collect(static_cast<int>(m_node_candidates.size()), [&](int k, std::vector<Contact> &out,
+                                                          bool report) {
+    auto const &q = m_node_candidates[k];
+    Vector3d const &x = p.pos[q.node];
+    SoftSphere const *ia = q.ia;
+    std::optional<Contact> best;
+    bool inside = false; // on the inner side of the nearest triangle's interior
+    for (int t = q.begin; t < q.end; ++t) {
+      auto const &tri = m_near_triangles[t];
+      Vector3d const a = p.pos[tri[0]] + q.shift, b = p.pos[tri[1]] + q.shift,
+                     c = p.pos[tri[2]] + q.shift;
+      bool interior = false;
+      Vector3d const w = nearest_on_triangle(x, a, b, c, interior);
+      Vector3d const pq = x - (w[0] * a + w[1] * b + w[2] * c);
+      double const dist = pq.norm();
+      if (dist >= ia->range() || (best && best->d + ia->offset <= dist))
+        continue; // out of range, or a nearer triangle of B is known
+      // outward normal (b - a) x (c - a)
+      inside = interior && pq.dot((b - a).cross(c - a)) < 0.;
+      best = Contact{{q.node, tri[0], tri[1], tri[2]},
+                     {1., -w[0], -w[1], -w[2]},
+                     pq / dist,
+                     dist - ia->offset,
+                     ia};
+    }
+    if (!best)
+      return true;
+    // only the nearest triangle decides: near a fold of B a node outside may
+    // lie below the plane of another triangle
+    if (inside || best->d <= 0.) {
+      if (report && inside)
+        crossed(q.node, q.cell, q.other, -(best->d + ia->offset), "has crossed the membrane");
+      if (report)
+        crossed(q.node, q.cell, q.other, best->d, "is within the offset of the membrane");
+      return false;
+    }
+    out.push_back(*best);
+    return true;
+  });
+  // each edge against the edges of the other cell whose nearest points lie
+  // inside both
+  collect(static_cast<int>(m_edge_candidates.size()), [&](int k, std::vector<Contact> &out,
+                                                          bool report) {
+    auto const &e = m_edge_candidates[k];
+    Vector3d const &a1 = p.pos[e.a[0]], &b1 = p.pos[e.a[1]];
+    Vector3d const a2 = p.pos[e.b[0]] + e.shift, b2 = p.pos[e.b[1]] + e.shift;
+    auto const [s, t] = nearest_on_segments(a1, b1, a2, b2);
+    if (!(s > 0. && s < 1. && t > 0. && t < 1.))
+      return true; // an end is nearest: the node-triangle case
+    Vector3d const diff = (a1 + s * (b1 - a1)) - (a2 + t * (b2 - a2));
+    double const dist = diff.norm();
+    if (dist >= e.ia->range())
+      return true;
+    if (dist - e.ia->offset <= 0.) {
+      if (report)
+        crossed(e.a[0], e.cell, e.other, dist - e.ia->offset, "has an edge through an edge");
+      return false;
+    }
+    out.push_back({{e.a[0], e.a[1], e.b[0], e.b[1]},
+                   {1. - s, s, -(1. - t), -t},
+                   diff / dist,
+                   dist - e.ia->offset,
+                   e.ia});
+    return true;
+  });
   return m_contacts;
 }
 

@@ -46,6 +46,12 @@ public:
   std::map<std::pair<int, int>, SoftSphere> const &pairs() const { return m_pairs; }
   /// Largest distance with a non-zero force (0 without any contact).
   double max_range() const;
+  /// Verlet skin (length); negative selects the default, a quarter of the range.
+  void set_skin(double skin);
+  double skin() const { return m_skin >= 0. ? m_skin : 0.25 * max_range(); }
+  /// The cells changed (added, removed, or given another type): find the
+  /// candidates again at the next step.
+  void invalidate() { m_valid = false; }
 
   /// Adds the contact forces to p.force.
   /// @throws SimulationError when a node has crossed another cell's membrane.
@@ -62,19 +68,59 @@ private:
     double d; ///< |P - Q| - offset
     SoftSphere const *ia;
   };
-  /// Every contact within range, in a fixed order: by pair of cells (A, B),
-  /// then A's nodes against B's triangles in node order, then (for A < B)
-  /// A's edges against B's edges in edge order. Cells whose bounding boxes,
-  /// grown by the range and the longest edge, do not overlap are skipped.
+  /// A node of cell A and the triangles of cell B (shifted by @p shift to
+  /// B's image nearest to A) that may come within range of it:
+  /// m_near_triangles[begin .. end), in B's triangle order.
+  struct NodeCandidates {
+    int node, cell, other, begin, end;
+    Vector3d shift;
+    SoftSphere const *ia;
+  };
+  /// An edge of cell A and one of cell B (A < B) that may come within range.
+  struct EdgeCandidate {
+    std::array<int, 2> a, b;
+    int cell, other;
+    Vector3d shift;
+    SoftSphere const *ia;
+  };
+  /// Every contact within range, in a fixed order that does not depend on
+  /// when the candidates were found: by pair of cells (A, B), A's nodes
+  /// against B's triangles in node order; then, for A < B, A's edges against
+  /// B's edges, by pair of cells and in edge order.
   std::vector<Contact> const &contacts(Particles const &p, std::vector<oif::Cell> const &cells,
                                        Vector3d const &box) const;
+  /// Appends to m_contacts, in the order of k, what eval(k, out, report)
+  /// appends to out for k in [0, n), evaluated on the threads. eval returns
+  /// false for a crossing; the first one is evaluated again with report set,
+  /// and then throws (after the parallel region).
+  template <typename Eval> void collect(int n, Eval const &eval) const;
+  /// Whether no particle has moved more than half the skin since the
+  /// candidates were found (and the particles and cells are the same).
+  bool candidates_are_current(Particles const &p, std::vector<oif::Cell> const &cells) const;
+  /// The pieces that can come within range while no node moves more than
+  /// half the skin. Cells whose bounding boxes, grown by the range, the
+  /// longest edge and twice the skin, do not overlap are skipped.
+  void find_candidates(Particles const &p, std::vector<oif::Cell> const &cells,
+                       Vector3d const &box) const;
 
   std::map<std::pair<int, int>, SoftSphere> m_pairs;
+  double m_skin = -1.;
+  // the Verlet list: candidates, and the positions and skin they were found for
+  mutable bool m_valid = false;
+  mutable std::vector<NodeCandidates> m_node_candidates;
+  mutable std::vector<std::array<int, 3>> m_near_triangles;
+  mutable std::vector<EdgeCandidate> m_edge_candidates;
+  mutable std::vector<Vector3d> m_built_at;
+  mutable std::vector<int> m_built_cells; ///< first particle of each cell
+  mutable double m_built_skin = 0.;
   // buffers reused every step
   mutable std::vector<Contact> m_contacts;
   mutable std::vector<std::array<int, 3>> m_triangles; ///< of the other cell near this one
   mutable std::vector<std::array<int, 2>> m_edges;     ///< of the other cell near this one
   mutable std::vector<Vector3d> m_centres;             ///< of those triangles or edges
+  mutable std::vector<double> m_radii;                 ///< their centroid-corner or half lengths
+  mutable std::vector<int> m_found;                    ///< candidates of one piece
+  mutable std::vector<std::vector<Contact>> m_part_contacts; ///< per thread
 };
 
 } // namespace cellflow::nonbonded

@@ -201,3 +201,48 @@ def test_red_blood_cells_pressed_face_to_face_hold():
     assert interpenetration(kind, a, b) == (0, 0)
     for cell in (a, b):
         assert abs(cell.volume() / kind.volume - 1) < 0.01
+
+
+PRESSED_SCRIPT = r"""
+import json, sys
+import cellflow
+from cellflow.oif import OifCell, OifCellType, meshes
+system = cellflow.System(box_l=[30.0, 20.0, 20.0], time_step=0.05)
+kind = OifCellType(system=system, mesh=meshes.red_blood_cell(374, 7.82, axis=0), ks=0.006,
+                   kb=0.008, kal=0.001, kag=0.5, kv=0.9)
+a = OifCell(cell_type=kind, particle_type=0, origin=[13.55, 10.0, 10.0], particle_mass=1.0)
+b = OifCell(cell_type=kind, particle_type=0, origin=[16.45, 10.5, 10.0], particle_mass=1.0)
+system.non_bonded_inter[0, 0].membrane_contact.set_params(a=1e-4, n=1.2, cutoff=0.5)
+system.cell_system.skin = float(sys.argv[1])
+system.thermostat.set_langevin(kT=0.0, gamma=1.0)
+a.set_total_force([0.4, 0.0, 0.0])
+b.set_total_force([-0.4, 0.0, 0.0])
+system.integrator.run(300)
+print(json.dumps({"pos": system.part.all().pos.tolist(),
+                  "energy": system._core.membrane_contact_energy()}))
+"""
+
+
+def test_contact_verlet_list_changes_nothing_but_the_time():
+    # The candidates of the contact (node-triangle and edge-edge pairs that may
+    # come within range) are kept while no node has moved more than half the
+    # skin; the contacts, and the order in which their forces are summed, do
+    # not depend on when the candidates were found, nor on how many threads
+    # evaluate them. Two pressed RBCs (over 10^4 candidates, so the threads
+    # share them), 2.9 um apart as where test_red_blood_cells_pressed_face_to_face_hold
+    # ends, for 300 steps: skin 0 (found every step), 0.05 and 0.4,
+    # on 1 and 2 threads, agree to the last bit.
+    import json
+    import os
+    import subprocess
+    import sys
+    runs = {}
+    for threads, skin in ((1, 0.0), (1, 0.05), (1, 0.4), (2, 0.05)):
+        env = dict(os.environ, OMP_NUM_THREADS=str(threads))
+        out = subprocess.run([sys.executable, "-c", PRESSED_SCRIPT, str(skin)], env=env,
+                             check=True, capture_output=True, text=True)
+        runs[threads, skin] = json.loads(out.stdout)
+    reference = runs[1, 0.0]
+    assert reference["energy"] > 0  # they are in contact
+    for key, run in runs.items():
+        assert np.array_equal(np.array(run["pos"]), np.array(reference["pos"])), key
