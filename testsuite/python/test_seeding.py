@@ -87,3 +87,36 @@ def test_bad_input_is_named():
     solid = cellflow.shapes.Sphere(center=[1, 1, 1], radius=100.0)  # everything solid
     with pytest.raises(ValueError, match="no volume"):
         seed_cells(system, rbc, region=solid, hematocrit=0.1)
+    with pytest.raises(ValueError, match="'initial_scale' must be in"):
+        seed_cells(system, rbc, region=tube, hematocrit=0.1, initial_scale=0.5)
+    with pytest.raises(ValueError, match="'initial_scale' must be in"):
+        seed_cells(system, rbc, region=tube, hematocrit=0.1, grow=True, initial_scale=1.5)
+    with pytest.raises(ValueError, match="growth_stages"):
+        seed_cells(system, rbc, region=tube, hematocrit=0.1, grow=True, growth_stages=0)
+    assert len(system.cells) == 0
+
+
+@pytest.mark.long_run
+def test_growth_reaches_the_hematocrit_of_blood():
+    # 0.45, where random addition jams at 0.10 (above): 23 cells placed at
+    # scale 0.48 and inflated in 20 stages (22 s on one thread). Measured:
+    # volumes 0.986-1.000 V0, surfaces 0.958-0.982 S0, nodes up to 5.81 um
+    # from the axis of the 6 um tube.
+    system, rbc, tube = tube_system()
+    cells = seed_cells(system, rbc, region=tube, hematocrit=0.45, seed=1, grow=True)
+    assert len(cells) == 23 and cells.hematocrit == pytest.approx(0.45, abs=0.01)
+    assert cells.initial_scale == pytest.approx((0.05 / 0.45) ** (1 / 3))
+    box = np.asarray(system.box_l)
+    triangles = np.asarray(rbc.mesh_triangles)
+    for i, a in enumerate(cells):
+        pa = a.nodes.pos
+        # inside the tube (the wall's repulsion reaches 0.5 um in)
+        assert np.hypot(pa[:, 1] - box[1] / 2, pa[:, 2] - box[2] / 2).max() < RADIUS
+        # the cells start within 3% of their volume, so that the suspension
+        # has the hematocrit asked for to 3%
+        assert abs(a.volume() / rbc.volume - 1) < 0.03
+        for b in cells[i + 1:]:
+            pb = b.nodes.pos
+            pb = pb - box * np.round((pb.mean(0) - pa.mean(0)) / box)
+            assert not (winding_numbers(pa, pb, triangles) > 0.5).any()
+            assert not (winding_numbers(pb, pa, triangles) > 0.5).any()

@@ -14,11 +14,22 @@ are unfolded, and the box is periodic: a cell may straddle the periodic
 edge (it is compared with the nearest images of the others).
 
 Random addition jams: past a volume fraction that depends on the shape and
-the confinement (about 0.2-0.3 for red blood cells in 10-20 um tubes), no
-new cell finds room. Then :func:`seed_cells` raises, naming the hematocrit
-it reached, rather than return fewer cells than asked for (unless
-``allow_fewer=True``). Denser suspensions need a growth stage (place shrunk
-cells and let them inflate), which is not implemented yet.
+the confinement (about 0.14 for red blood cells in 10-20 um tubes), no new
+cell finds room. Then :func:`seed_cells` raises, naming the hematocrit it
+reached, rather than return fewer cells than asked for (unless
+``allow_fewer=True``).
+
+Denser suspensions, up to the 0.45 of blood, take ``grow=True``: the cells
+are placed at ``initial_scale`` of their size (by default the scale at which
+they fill 5% of the region), then inflated to full size in
+``growth_stages`` steps, each followed by ``growth_steps`` time steps of
+overdamped membrane dynamics (no fluid; Langevin at kT = 0) in which the
+membrane contact keeps the cells apart and a soft wall keeps them in the
+region. They end deformed by their neighbours and the walls, as cells in a
+dense suspension are, and relax further in the run that follows. Twelve
+374-node RBCs at 0.45 in a 10 um tube take 35 s on one thread and end with
+volumes 0.973-0.997 and surfaces 0.93-0.99 of the reference
+(testsuite/python/test_seeding.py).
 """
 
 import numpy as np
@@ -33,10 +44,12 @@ from .cell import OifCell, OifCellType
 
 class SeededCells(list):
     """The cells :func:`seed_cells` placed, with ``hematocrit`` (their
-    volume over the region's), ``region_volume`` and ``attempts``."""
+    reference volume over the region's), ``region_volume``, ``attempts`` and
+    ``initial_scale`` (1 without growth)."""
     hematocrit = 0.0
     region_volume = 0.0
     attempts = 0
+    initial_scale = 1.0
 
 
 class _RegionGrid:
@@ -68,7 +81,8 @@ class _RegionGrid:
 
 def seed_cells(system, cell_type, region, hematocrit, particle_type=0, seed=0,
                particle_mass=1.0, gap=0.5, max_attempts=None, grid_spacing=0.5,
-               allow_fewer=False, progress=False):
+               allow_fewer=False, grow=False, initial_scale=None, growth_stages=20,
+               growth_steps=200, progress=False):
     """Place copies of ``cell_type`` at random positions and orientations in
     ``region`` (a :mod:`cellflow.shapes` shape; cells go where the fluid is,
     distance > 0, e.g. a tube ``Cylinder(..., direction=-1)``) until their
@@ -79,7 +93,13 @@ def seed_cells(system, cell_type, region, hematocrit, particle_type=0, seed=0,
     the grid on which the region's distance is sampled (and its volume
     counted). The result is deterministic for a given ``seed``. Raises
     ValueError if the target cannot be reached within ``max_attempts``
-    (default 200 per cell) unless ``allow_fewer``. Returns a
+    (default 200 per cell) unless ``allow_fewer``.
+
+    With ``grow=True`` the cells are placed at ``initial_scale`` (default:
+    the scale at which they fill 5% of the region) and inflated to full size
+    in ``growth_stages`` stages of ``growth_steps`` steps each (see the
+    module); ValueError if a node crosses a membrane or the wall on the way.
+    ``progress`` prints the placement and each stage. Returns a
     :class:`SeededCells` list of the new :class:`OifCell` objects."""
     if not isinstance(cell_type, OifCellType):
         raise ParameterError(f"seed_cells: 'cell_type' must be an OifCellType (got {cell_type!r})")
@@ -107,44 +127,141 @@ def seed_cells(system, cell_type, region, hematocrit, particle_type=0, seed=0,
         max_attempts = 200 * target
     max_attempts = integer("seed_cells", "max_attempts", max_attempts, minimum=1)
 
-    rng = np.random.default_rng(seed)
+    grow = bool(grow)
+    if initial_scale is None:
+        # random addition of RBCs jams near 0.14 in 10-20 um tubes, and at 0.09
+        # for half-size ones (0.6) in a 10 um tube: start at 0.05
+        initial_scale = min(1.0, (0.05 / hematocrit) ** (1 / 3)) if grow else 1.0
+    initial_scale = real("seed_cells", "initial_scale", initial_scale)
+    if not 0 < initial_scale <= 1 or (initial_scale < 1 and not grow):
+        raise ParameterError(f"seed_cells: 'initial_scale' must be in (0, 1], and below 1 only "
+                             f"with grow=True (got {initial_scale})")
+    growth_stages = integer("seed_cells", "growth_stages", growth_stages, minimum=1)
+    growth_steps = integer("seed_cells", "growth_steps", growth_steps, minimum=1)
     nodes0 = np.asarray(cell_type.mesh_nodes, dtype=float)  # placed as OifCell places them
     triangles = np.asarray(cell_type.mesh_triangles)
-    reach = np.linalg.norm(nodes0 - nodes0.mean(axis=0), axis=1).max()
-    placed, origins, angles = [], [], []
+    centroid = nodes0.mean(axis=0)
+    start = centroid + initial_scale * (nodes0 - centroid)
+    rng = np.random.default_rng(seed)
+    placed, attempts = _random_addition(start, triangles, grid, box, target, gap, rng,
+                                        max_attempts, progress)
+    reached = len(placed) * cell_type.volume / grid.volume
+    if len(placed) < target and not allow_fewer:
+        raise ParameterError(
+            f"seed_cells: 'hematocrit' {hematocrit} not reached: random placement jammed at "
+            f"{reached * initial_scale ** 3:.3f} ({len(placed)} of {target} cells"
+            f"{f' at scale {initial_scale:.3g}' if initial_scale < 1 else ''} after {attempts} "
+            f"attempts); ask for less, raise 'max_attempts', "
+            f"{'lower initial_scale' if grow else 'grow the cells (grow=True)'}, or pass "
+            f"allow_fewer=True")
+    if initial_scale < 1 and placed:
+        placed = _grow(cell_type, triangles, placed, initial_scale, region, box, growth_stages,
+                       growth_steps, progress)
+    cells = SeededCells()
+    for pos in placed:
+        cell = OifCell(cell_type=cell_type, particle_type=particle_type, origin=[0.0, 0.0, 0.0],
+                       particle_mass=particle_mass)
+        cell.nodes.pos = pos
+        cells.append(cell)
+    cells.hematocrit = reached
+    cells.region_volume = grid.volume
+    cells.attempts = attempts
+    cells.initial_scale = initial_scale
+    return cells
+
+
+def _random_addition(nodes, triangles, grid, box, target, gap, rng, max_attempts, progress):
+    """Random sequential addition of copies of ``nodes``: the node positions
+    of each cell placed, and the number of attempts."""
+    reach = np.linalg.norm(nodes - nodes.mean(axis=0), axis=1).max()
+    placed = []
     centres = np.empty((0, 3))  # of the placed cells, one row each
     attempts = 0
     while len(placed) < target and attempts < max_attempts:
         attempts += 1
         origin = rng.uniform(0, 1, 3) * box
         rotation = Rotation.random(random_state=rng)
-        pos = rotation.apply(nodes0) + origin
+        pos = rotation.apply(nodes) + origin
         if grid.distance(pos).min() <= gap:
             continue
         if not _fits(pos, triangles, placed, centres, box, gap, reach):
             continue
         placed.append(pos)
         centres = np.vstack([centres, pos.mean(axis=0)])
-        origins.append(origin)
-        angles.append(rotation.as_euler("xyz"))
         if progress and len(placed) % 10 == 0:
             print(f"  seed_cells: {len(placed)}/{target} cells after {attempts} attempts",
                   flush=True)
-    reached = len(placed) * cell_type.volume / grid.volume
-    if len(placed) < target and not allow_fewer:
-        raise ParameterError(
-            f"seed_cells: 'hematocrit' {hematocrit} not reached: random placement jammed at "
-            f"{reached:.3f} ({len(placed)} of {target} cells after {attempts} attempts); ask "
-            f"for less, raise 'max_attempts', or pass allow_fewer=True")
-    cells = SeededCells()
-    for origin, euler, pos in zip(origins, angles, placed):
-        cell = OifCell(cell_type=cell_type, particle_type=particle_type, origin=origin,
-                       rotate=euler, particle_mass=particle_mass)
+    return placed, attempts
+
+
+def _grow(cell_type, triangles, placed, initial_scale, region, box, stages, growth_steps,
+          progress):
+    """Inflate cells placed at ``initial_scale`` to full size: in a scratch
+    system without fluid (overdamped: Langevin at kT = 0), the cells' type is
+    switched in ``stages`` steps to copies of ``cell_type`` scaled up to 1,
+    and after each switch the membranes relax toward the new size while the
+    membrane contact keeps them apart and a soft wall keeps them in
+    ``region``. Returns the final node positions of each cell."""
+    from .._cellflow import SimulationError
+    from ..stability import membrane_stiffness
+    from ..system import System
+    nodes0 = np.asarray(cell_type.mesh_nodes, dtype=float)
+    centroid = nodes0.mean(axis=0)
+    scales = np.linspace(initial_scale, 1.0, stages + 1)
+    # Overdamped dynamics, stable by the membrane criterion gamma dt/m +
+    # lambda_K dt^2/(2 m) < 2 (cellflow.stability) of the smallest, stiffest
+    # cells with a factor 2 margin: node mass 1, lambda_K dt^2/2 <= 1/2 and
+    # gamma dt = 1/2 (a node's velocity decays within a few steps, so that a
+    # push does not carry it on).
+    scratch = System(box_l=box, time_step=1.0)
+    types = [OifCellType(system=scratch, mesh=(centroid + s * (nodes0 - centroid), triangles),
+                         check_orientation=False, **cell_type.moduli) for s in scales]
+    stiffness = membrane_stiffness(types[0])[0]
+    dt = min(0.1, 1 / np.sqrt(stiffness)) if stiffness > 0 else 0.1
+    scratch.time_step = dt
+    cells = []
+    for pos in placed:
+        cell = OifCell(cell_type=types[0], particle_type=0, origin=[0.0, 0.0, 0.0])
+        cell.nodes.pos = pos
         cells.append(cell)
-    cells.hematocrit = reached
-    cells.region_volume = grid.volume
-    cells.attempts = attempts
-    return cells
+    # ten times the repulsion of the membrane contact's tests (a = 1e-4), which
+    # hold against ten times the forces of flow: growing cells press harder
+    contact = dict(a=1e-3, n=1.2, cutoff=0.5)
+    scratch.non_bonded_inter[0, 0].membrane_contact.set_params(**contact)
+    scratch.constraints.add(shape=region, particle_type=1)
+    scratch.non_bonded_inter[0, 1].soft_sphere.set_params(**contact)
+    if progress:
+        print(f"  seed_cells: growing {len(cells)} cells from scale {initial_scale:.3g} in "
+              f"{stages} stages (time step {dt:.3g})", flush=True)
+    scratch.thermostat.set_langevin(kT=0.0, gamma=0.5 / dt)
+    scratch.stability_check = False  # checked above, for the stiffest stage
+    steps = growth_steps
+    for k in range(1, stages + 1):
+        for cell in cells:
+            scratch._core.set_cell_type(cell.cell_id, types[k]._core)
+        try:
+            scratch.integrator.run(steps * (4 if k == stages else 1))
+        except SimulationError as e:
+            raise ParameterError(
+                f"seed_cells: growing the cells failed at scale {scales[k]:.3g} ({e}); ask for "
+                f"a lower 'hematocrit' or more 'growth_stages'") from None
+        if progress:
+            volume = np.mean([c.volume() for c in cells]) / types[k].volume
+            print(f"  seed_cells: grown to scale {scales[k]:.3f} (mean volume "
+                  f"{volume:.3f} of its reference)", flush=True)
+    final = [c.nodes.pos for c in cells]
+    # the contact and the wall stop the run when a node crosses; as for random
+    # addition, check the result once more
+    reach = max(np.linalg.norm(x - x.mean(axis=0), axis=1).max() for x in final)
+    centres = np.array([x.mean(axis=0) for x in final])
+    for k, pos in enumerate(final):
+        others = [x for j, x in enumerate(final) if j != k]
+        if min(region.distance(x) for x in pos) <= 0 or \
+                not _fits(pos, triangles, others, np.delete(centres, k, axis=0), box, 0.0, reach):
+            raise ParameterError(f"seed_cells: after growing, cell {k} lies outside the region "
+                                 f"or inside another cell; ask for a lower 'hematocrit' or more "
+                                 f"'growth_stages'")
+    return final
 
 
 def _fits(pos, triangles, placed, centres, box, gap, reach):
