@@ -20,6 +20,11 @@ Also the resident memory of each fluid, and the per-step cost of small
 systems: 10^3 nodes, and the paper's shear-flow lattice (10 x 10 x 12 nodes
 with two moving walls).
 
+The memory bandwidth of this (shared, virtual) machine drifts by up to 2x
+within minutes, so each LB repeat is paired with a triad measured in the same
+process just before it: "of roofline" is the median over repeats of MLUPS over
+that repeat's own roofline, and MLUPS is the best repeat.
+
 Usage (after the build):  ./build/cellflow maintainer/benchmarks/lb.py [--quick]
 Each configuration runs in a fresh process because OMP_NUM_THREADS is read
 when the OpenMP runtime starts.
@@ -55,14 +60,21 @@ def measure(config):
         system.lb = lbf
         nodes = n ** 3
     system.integrator.run(3)  # warm up (page faults, caches)
+    # the resident memory of the fluid, before the triads' arrays add theirs
+    rss_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     steps = max(10, int(config["updates"] / nodes))
-    best = float("inf")
+    best, ratios = float("inf"), []
     for _ in range(config["repeats"]):
+        # the roofline of this repeat, measured just before it (the machine's
+        # bandwidth drifts on the scale of minutes)
+        roofline = _cellflow.stream_triad_bandwidth(2 ** 25, 3) / BYTES_PER_UPDATE / 1e6
         start = time.perf_counter()
         system.integrator.run(steps)
-        best = min(best, time.perf_counter() - start)
+        elapsed = time.perf_counter() - start
+        best = min(best, elapsed)
+        ratios.append(nodes * steps / elapsed / 1e6 / roofline)
     return {"mlups": nodes * steps / best / 1e6, "steps_per_s": steps / best,
-            "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
+            "of_roofline": sorted(ratios)[len(ratios) // 2], "rss_mb": rss_mb}
 
 
 def run(config, threads):
@@ -77,15 +89,14 @@ def main():
     if fresh_process.serve(args.worker, measure):
         return
     updates = 2e7 if args.quick else 1e8
-    repeats = 2 if args.quick else 3
+    repeats = 3 if args.quick else 5
     print(f"{'threads':>7} {'triad GB/s':>10} {'roofline MLUPS':>14} {'in-place GB/s':>13}"
           f" {'in-place MLUPS':>14}")
-    roofline, inplace = {}, {}
+    inplace = {}
     for threads in (1, 2):
         bw = run({"kind": "bandwidth", "n": 2 ** 25, "repeats": 5}, threads)
-        roofline[threads] = bw["triad"] / BYTES_PER_UPDATE / 1e6
         inplace[threads] = bw["update"] / BYTES_PER_UPDATE / 1e6
-        print(f"{threads:>7} {bw['triad'] / 1e9:>10.1f} {roofline[threads]:>14.0f}"
+        print(f"{threads:>7} {bw['triad'] / 1e9:>10.1f} {bw['triad'] / BYTES_PER_UPDATE / 1e6:>14.0f}"
               f" {bw['update'] / 1e9:>13.1f} {inplace[threads]:>14.0f}", flush=True)
     print()
     print(f"{'box':>6} {'threads':>7} {'MLUPS':>7} {'of roofline':>11} {'of in-place':>11}"
@@ -95,7 +106,7 @@ def main():
             r = run({"kind": "lb", "n": n, "updates": updates * (2 if n == 192 else 1),
                      "repeats": repeats}, threads)
             note = "  (in cache)" if n <= 64 else ""
-            print(f"{n:>4}^3 {threads:>7} {r['mlups']:>7.1f} {r['mlups'] / roofline[threads]:>11.2f}"
+            print(f"{n:>4}^3 {threads:>7} {r['mlups']:>7.1f} {r['of_roofline']:>11.2f}"
                   f" {r['mlups'] / inplace[threads]:>11.2f} {r['rss_mb']:>7.0f}{note}", flush=True)
     print()
     r = run({"kind": "lb", "n": 10, "updates": updates / 10, "repeats": repeats}, 1)
