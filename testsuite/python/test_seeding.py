@@ -8,6 +8,7 @@ import pytest
 import cellflow
 from cellflow.oif import OifCellType, meshes, seed_cells
 from cellflow.analysis import winding_numbers
+from cellflow.stability import smallest_angle
 
 RADIUS, LENGTH = 6.0, 40.0
 
@@ -99,15 +100,17 @@ def test_bad_input_is_named():
 @pytest.mark.long_run
 def test_growth_reaches_the_hematocrit_of_blood():
     # 0.45, where random addition jams at 0.10 (above): 23 cells placed at
-    # scale 0.48 and inflated in 20 stages (22 s on one thread). Measured:
-    # volumes 0.986-1.000 V0, surfaces 0.958-0.982 S0, nodes up to 5.81 um
-    # from the axis of the 6 um tube.
+    # scale 0.48 and inflated in 40 stages (14 s on two threads). Measured:
+    # volumes 0.983-0.998 V0, surfaces 0.963-1.016 S0, nodes up to 5.78 um
+    # from the axis of the 6 um tube; the smallest triangle angle is 0.61
+    # degrees (44 relaxed): pressed membranes lose edges (doc/oif.md).
     system, rbc, tube = tube_system()
     cells = seed_cells(system, rbc, region=tube, hematocrit=0.45, seed=1, grow=True)
     assert len(cells) == 23 and cells.hematocrit == pytest.approx(0.45, abs=0.01)
     assert cells.initial_scale == pytest.approx((0.05 / 0.45) ** (1 / 3))
     box = np.asarray(system.box_l)
     triangles = np.asarray(rbc.mesh_triangles)
+    assert cells.smallest_angle == min(smallest_angle(c.nodes.pos, triangles) for c in cells)
     for i, a in enumerate(cells):
         pa = a.nodes.pos
         # inside the tube (the wall's repulsion reaches 0.5 um in)

@@ -21,15 +21,16 @@ reached, rather than return fewer cells than asked for (unless
 
 Denser suspensions, up to the 0.45 of blood, take ``grow=True``: the cells
 are placed at ``initial_scale`` of their size (by default the scale at which
-they fill 5% of the region), then inflated to full size in
-``growth_stages`` steps, each followed by ``growth_steps`` time steps of
-overdamped membrane dynamics (no fluid; Langevin at kT = 0) in which the
-membrane contact keeps the cells apart and a soft wall keeps them in the
-region. They end deformed by their neighbours and the walls, as cells in a
-dense suspension are, and relax further in the run that follows. Twelve
-374-node RBCs at 0.45 in a 10 um tube take 35 s on one thread and end with
-volumes 0.973-0.997 and surfaces 0.93-0.99 of the reference
-(testsuite/python/test_seeding.py).
+they fill 5% of the region), then scaled up about their centroids to full
+size in ``growth_stages`` steps, together with their reference shape, each
+step followed by ``growth_steps`` time steps of overdamped membrane dynamics
+(no fluid; Langevin at kT = 0) in which the membrane contact keeps the cells
+apart and a soft wall keeps them in the region. They end deformed by their
+neighbours and the walls, as cells in a dense suspension are. Twelve
+374-node RBCs at 0.45 in a 10 um tube take 25 s on two threads and end with
+volumes 0.966-0.991 of the reference; but pressed membranes lose edges
+(``SeededCells.smallest_angle``: 1.1 degrees there, 12 at 0.2), see
+doc/oif.md.
 """
 
 import numpy as np
@@ -39,17 +40,22 @@ from scipy.spatial.transform import Rotation
 from .._params import ParameterError, integer, real
 from ..analysis import winding_numbers
 from ..shapes import Shape
+from ..stability import smallest_angle
 from .cell import OifCell, OifCellType
 
 
 class SeededCells(list):
     """The cells :func:`seed_cells` placed, with ``hematocrit`` (their
-    reference volume over the region's), ``region_volume``, ``attempts`` and
-    ``initial_scale`` (1 without growth)."""
+    reference volume over the region's), ``region_volume``, ``attempts``,
+    ``initial_scale`` (1 without growth) and ``smallest_angle``, the
+    smallest triangle angle of their meshes (degrees): growth against
+    neighbours and walls squeezes some triangles, and a sliver triangle
+    needs heavier nodes or a smaller time step (:mod:`cellflow.stability`)."""
     hematocrit = 0.0
     region_volume = 0.0
     attempts = 0
     initial_scale = 1.0
+    smallest_angle = 0.0
 
 
 class _RegionGrid:
@@ -81,8 +87,8 @@ class _RegionGrid:
 
 def seed_cells(system, cell_type, region, hematocrit, particle_type=0, seed=0,
                particle_mass=1.0, gap=0.5, max_attempts=None, grid_spacing=0.5,
-               allow_fewer=False, grow=False, initial_scale=None, growth_stages=20,
-               growth_steps=200, progress=False):
+               allow_fewer=False, grow=False, initial_scale=None, growth_stages=40,
+               growth_steps=100, progress=False):
     """Place copies of ``cell_type`` at random positions and orientations in
     ``region`` (a :mod:`cellflow.shapes` shape; cells go where the fluid is,
     distance > 0, e.g. a tube ``Cylinder(..., direction=-1)``) until their
@@ -167,6 +173,7 @@ def seed_cells(system, cell_type, region, hematocrit, particle_type=0, seed=0,
     cells.region_volume = grid.volume
     cells.attempts = attempts
     cells.initial_scale = initial_scale
+    cells.smallest_angle = min(smallest_angle(x, triangles) for x in placed) if placed else 0.0
     return cells
 
 
@@ -197,11 +204,11 @@ def _random_addition(nodes, triangles, grid, box, target, gap, rng, max_attempts
 def _grow(cell_type, triangles, placed, initial_scale, region, box, stages, growth_steps,
           progress):
     """Inflate cells placed at ``initial_scale`` to full size: in a scratch
-    system without fluid (overdamped: Langevin at kT = 0), the cells' type is
-    switched in ``stages`` steps to copies of ``cell_type`` scaled up to 1,
-    and after each switch the membranes relax toward the new size while the
-    membrane contact keeps them apart and a soft wall keeps them in
-    ``region``. Returns the final node positions of each cell."""
+    system without fluid (overdamped: Langevin at kT = 0), each cell is
+    scaled about its centroid in ``stages`` steps up to 1, its type switched
+    to a copy of ``cell_type`` scaled alike, and after each step the cells
+    relax while the membrane contact keeps them apart and a soft wall keeps
+    them in ``region``. Returns the final node positions of each cell."""
     from .._cellflow import SimulationError
     from ..stability import membrane_stiffness
     from ..system import System
@@ -224,12 +231,15 @@ def _grow(cell_type, triangles, placed, initial_scale, region, box, stages, grow
         cell = OifCell(cell_type=types[0], particle_type=0, origin=[0.0, 0.0, 0.0])
         cell.nodes.pos = pos
         cells.append(cell)
-    # ten times the repulsion of the membrane contact's tests (a = 1e-4), which
-    # hold against ten times the forces of flow: growing cells press harder
-    contact = dict(a=1e-3, n=1.2, cutoff=0.5)
+    # the membrane contact of the tests (it holds against ten times the
+    # forces of flow), and a wall ten times stronger: with the contact's a the
+    # wall lets nodes through at Ht 0.45 in a 10 um tube. Stronger contacts
+    # crush the triangles they push on (the membrane's in-plane moduli are
+    # weak), and so do these, less.
+    contact = dict(a=1e-4, n=1.2, cutoff=0.5)
     scratch.non_bonded_inter[0, 0].membrane_contact.set_params(**contact)
     scratch.constraints.add(shape=region, particle_type=1)
-    scratch.non_bonded_inter[0, 1].soft_sphere.set_params(**contact)
+    scratch.non_bonded_inter[0, 1].soft_sphere.set_params(**dict(contact, a=1e-3))
     if progress:
         print(f"  seed_cells: growing {len(cells)} cells from scale {initial_scale:.3g} in "
               f"{stages} stages (time step {dt:.3g})", flush=True)
@@ -237,7 +247,15 @@ def _grow(cell_type, triangles, placed, initial_scale, region, box, stages, grow
     scratch.stability_check = False  # checked above, for the stiffest stage
     steps = growth_steps
     for k in range(1, stages + 1):
+        # Each cell is scaled about its centroid together with its reference
+        # shape, so that its membrane keeps its strains: the cells push only
+        # on their neighbours and the wall, not on their own mesh (switching
+        # the reference alone inflates the membrane unevenly, and the weak
+        # local-area term lets its triangles degenerate).
         for cell in cells:
+            pos = cell.nodes.pos
+            centre = pos.mean(axis=0)
+            cell.nodes.pos = centre + scales[k] / scales[k - 1] * (pos - centre)
             scratch._core.set_cell_type(cell.cell_id, types[k]._core)
         try:
             scratch.integrator.run(steps * (4 if k == stages else 1))
@@ -247,8 +265,10 @@ def _grow(cell_type, triangles, placed, initial_scale, region, box, stages, grow
                 f"a lower 'hematocrit' or more 'growth_stages'") from None
         if progress:
             volume = np.mean([c.volume() for c in cells]) / types[k].volume
+            angle = min(smallest_angle(c.nodes.pos, triangles) for c in cells)
             print(f"  seed_cells: grown to scale {scales[k]:.3f} (mean volume "
-                  f"{volume:.3f} of its reference)", flush=True)
+                  f"{volume:.3f} of its reference, smallest triangle angle {angle:.3g} "
+                  f"degrees)", flush=True)
     final = [c.nodes.pos for c in cells]
     # the contact and the wall stop the run when a node crosses; as for random
     # addition, check the result once more

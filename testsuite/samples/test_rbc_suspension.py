@@ -1,0 +1,40 @@
+"""The blood-in-a-tube sample, shortened: a 10 um tube, 20 um long, at tube
+hematocrit 0.2 (4 cells), 0.5 ms."""
+
+import numpy as np
+
+from cellflow.analysis import winding_numbers
+from sample_loader import load
+
+
+def test_cells_slow_the_flow_and_move_faster_than_it(tmp_path):
+    sample = load("rbc_suspension")
+    result = sample.main(["--length", "20", "--hematocrit", "0.2", "--time", "0.5",
+                          "--out", str(tmp_path)])
+    cells = result["_cells"]
+    volume = np.pi * 5.0 ** 2 * 20.0
+    # the hematocrit asked for, to half a cell (the count is rounded)
+    assert abs(result["tube_hematocrit"] - 0.2) < 0.5 * cells[0].cell_type.volume / volume
+    # The cells slow the flow under the same force: relative apparent
+    # viscosity above 1. The order of magnitude: Pries et al. (1992) give
+    # 1.12 at this diameter and H_D = 0.23, and a 2 ms run measured 1.15;
+    # here after 0.5 ms, below 2.
+    assert 1.0 < result["relative_viscosity"] < 2.0
+    # The Fahraeus effect's sign: the cells stay off the slow fluid at the
+    # wall (the cell-free layer), so they move faster than the mean flow and
+    # H_T < H_D (the fit: H_T/H_D = 0.61; 0.85 measured at 2 ms, the cells
+    # are still moving to the axis).
+    assert result["tube_over_discharge"] < 1.0
+    assert result["cell_free_layer_um"] > 0.3  # the wall repulsion's reach is 0.6 um
+    # no node inside another cell, volumes kept (kv = 0.9)
+    box = np.array([20.0, 12.0, 12.0])
+    triangles = np.asarray(cells[0].mesh_triangles)
+    for i, a in enumerate(cells):
+        assert abs(a.volume() / a.cell_type.volume - 1) < 0.02
+        for b in cells[i + 1:]:
+            pa, pb = a.nodes.pos, b.nodes.pos
+            pb = pb - box * np.round((pb.mean(0) - pa.mean(0)) / box)
+            assert not (winding_numbers(pa, pb, triangles) > 0.5).any()
+    for name in ("suspension.json", "suspension_profiles.png", "suspension_cells.png",
+                 "suspension_viscosity.png", "fluid.vtk", "cells_000.vtk"):
+        assert (tmp_path / name).stat().st_size > 0
