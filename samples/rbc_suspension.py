@@ -32,8 +32,10 @@ seen from the side), ``suspension_viscosity.png`` (eta_rel against H_D with
 the fit), and ParaView files of the cells (``cells_*.vtk``) and the fluid
 (``fluid.vtk``) at the end.
 
-Default: H_T 0.2 in the 10 um tube, 2 ms (2 10^4 steps, a few minutes).
-The issue's runs: ``--hematocrit 0.45``, ``--diameter 20 --length 100``.
+Default: H_T 0.2 in the 10 um tube, 2 ms (2 10^4 steps, about 20 s on two
+threads). The values are not yet steady then, and longer or denser runs
+(``--hematocrit 0.45``, ``--diameter 20 --length 100``) stop when pressed
+membranes degenerate (doc/oif.md).
 
 Run:  ./build/cellflow samples/rbc_suspension.py [--hematocrit 0.2] [--diameter 10]
       [--length 30] [--velocity 3] [--time 2] [--out out/rbc_suspension]
@@ -141,7 +143,8 @@ def cell_free_layer(cells, center, radius, length):
 def run(diameter=10.0, length=None, hematocrit=0.2, velocity=3.0, time_ms=2.0, seed=1,
         out=None, node_mass=1.0, progress=True):
     """The plasma alone, then the suspension, under the same force; returns
-    the measurements as a dict (see the module)."""
+    the measurements as a dict (see the module; written to
+    ``out/suspension.json``), with the cells under ``"_cells"``."""
     length = 3 * diameter if length is None else length
     radius = diameter / 2
     steps = int(round(time_ms * 1000 / TIME_STEP))

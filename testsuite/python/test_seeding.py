@@ -123,3 +123,23 @@ def test_growth_reaches_the_hematocrit_of_blood():
             pb = pb - box * np.round((pb.mean(0) - pa.mean(0)) / box)
             assert not (winding_numbers(pa, pb, triangles) > 0.5).any()
             assert not (winding_numbers(pb, pa, triangles) > 0.5).any()
+
+
+def test_growth_scales_each_cell_with_its_reference_shape():
+    # Six 141-node RBCs at Ht 0.02 in a 28 um tube (hardly touching), grown
+    # from half size. Each cell is scaled with its reference, so its mesh
+    # keeps its shape: smallest triangle angle 39.6 degrees (46.7 relaxed).
+    # Switching the reference alone (the first design) inflated the
+    # membranes unevenly and left 0.35 degrees; 30 separates the two.
+    side, radius = 30.0, 14.0
+    system = cellflow.System(box_l=[LENGTH, side, side], time_step=0.1)
+    rbc = OifCellType(system=system, mesh=meshes.red_blood_cell(141, 7.82), ks=0.006,
+                      kb=0.008, kal=0.001, kag=0.5, kv=0.9)
+    tube = cellflow.shapes.Cylinder(center=[LENGTH / 2, side / 2, side / 2], axis=[1, 0, 0],
+                                    radius=radius, direction=-1)
+    cells = seed_cells(system, rbc, region=tube, hematocrit=0.02, seed=2, grow=True,
+                       initial_scale=0.5)
+    assert len(cells) == 6 and cells.initial_scale == 0.5
+    assert cells.smallest_angle > 30.0
+    for cell in cells:
+        assert abs(cell.volume() / rbc.volume - 1) < 0.01
