@@ -136,8 +136,9 @@ class CellSystem:
     Pairs of particles closer than the largest soft-sphere range plus
     ``skin`` are kept in a Verlet list, rebuilt when a particle has moved more
     than ``skin / 2`` since. The membrane contact keeps its candidate pieces
-    the same way, with the same skin. The forces do not depend on the skin;
-    a larger skin means fewer rebuilds and a longer list.
+    the same way, with the skin set here (by default a quarter of its own
+    range). The forces do not depend on the skin; a larger skin means fewer
+    rebuilds and a longer list.
     """
 
     def __init__(self, system):
