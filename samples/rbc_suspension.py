@@ -63,7 +63,7 @@ TIME_STEP = 0.1            # us
 
 def build(diameter, length, velocity_mm_s, cells=True):
     """System, fluid and tube; with ``cells``, the RBC type, its friction
-    and the contacts. Returns (system, lbf, tube, body force, cell type)."""
+    and the contacts. Returns (system, lbf, tube, cell type)."""
     radius = diameter / 2
     side = diameter + 2.0  # one solid layer around the tube
     system = cellflow.System(box_l=[length, side, side], time_step=TIME_STEP)
@@ -78,7 +78,7 @@ def build(diameter, length, velocity_mm_s, cells=True):
                                     radius=radius, direction=-1)
     lbf.add_boundary(tube)
     if not cells:
-        return system, lbf, tube, force, None
+        return system, lbf, tube, None
     rbc = OifCellType(system=system, mesh=meshes.red_blood_cell(374, 7.82), **MODULI)
     xi = friction.friction_for_mesh(friction.reference_friction(PLASMA_VISCOSITY * 1e3),
                                     rbc.n_nodes, rbc.surface)
@@ -86,7 +86,7 @@ def build(diameter, length, velocity_mm_s, cells=True):
     system.non_bonded_inter[0, 10].soft_sphere.set_params(a=1e-4, n=1.2, cutoff=0.6)
     system.non_bonded_inter[0, 0].membrane_contact.set_params(a=1e-4, n=1.2, cutoff=0.5)
     system.thermostat.set_lb(LB_fluid=lbf, gamma=xi)
-    return system, lbf, tube, force, rbc
+    return system, lbf, tube, rbc
 
 
 def mean_velocity(lbf):
@@ -150,7 +150,7 @@ def run(diameter=10.0, length=None, hematocrit=0.2, velocity=3.0, time_ms=2.0, s
     steps = int(round(time_ms * 1000 / TIME_STEP))
     sample = max(1, steps // 40)
     # the plasma alone, to its steady state and over the same window
-    system, lbf, tube, force, _ = build(diameter, length, velocity, cells=False)
+    system, lbf, _, _ = build(diameter, length, velocity, cells=False)
     system.integrator.run(steps // 2)
     q0 = []
     for _ in range(0, steps - steps // 2, sample):
@@ -162,7 +162,7 @@ def run(diameter=10.0, length=None, hematocrit=0.2, velocity=3.0, time_ms=2.0, s
         print(f"plasma alone: mean velocity {1e3 * u0:.4f} mm/s (Poiseuille "
               f"{velocity:.4f} mm/s on the smooth tube)", flush=True)
 
-    system, lbf, tube, force, rbc = build(diameter, length, velocity)
+    system, lbf, tube, rbc = build(diameter, length, velocity)
     start = time.perf_counter()
     cells = seed_cells(system, rbc, region=tube, hematocrit=hematocrit, seed=seed,
                        grow=hematocrit > 0.1, particle_mass=node_mass, progress=progress)

@@ -1,5 +1,6 @@
 #include "nonbonded_interactions/MembraneContact.hpp"
 
+#include "nonbonded_interactions/VerletList.hpp"
 #include "utils/errors.hpp"
 #include "utils/parallel.hpp"
 
@@ -158,15 +159,12 @@ void MembraneContacts::set_skin(double skin) {
 
 bool MembraneContacts::candidates_are_current(Particles const &p,
                                               std::vector<oif::Cell> const &cells) const {
-  int const n = p.size();
-  if (!m_valid || static_cast<int>(m_built_at.size()) != n || m_built_cells.size() != cells.size())
+  if (!m_valid || m_built_cells.size() != cells.size())
     return false;
   for (std::size_t id = 0; id < cells.size(); ++id)
     if (m_built_cells[id] != cells[id].first_particle)
       return false;
-  double const limit2 = 0.25 * m_built_skin * m_built_skin;
-  return first_index(n, [&](int i) { return (p.pos[i] - m_built_at[i]).squaredNorm() > limit2; }) ==
-         n;
+  return within_half_skin(p.pos, m_built_at, m_built_skin);
 }
 
 void MembraneContacts::find_candidates(Particles const &p, std::vector<oif::Cell> const &cells,

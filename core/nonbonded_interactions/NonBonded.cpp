@@ -1,5 +1,6 @@
 #include "nonbonded_interactions/NonBonded.hpp"
 
+#include "nonbonded_interactions/VerletList.hpp"
 #include "shapes/Shape.hpp"
 #include "utils/errors.hpp"
 #include "utils/parallel.hpp"
@@ -177,12 +178,7 @@ void NonBondedInteractions::for_each_wall_contact(Particles const &p, Vector3d c
 }
 
 bool NonBondedInteractions::pair_list_is_current(Particles const &p) const {
-  int const n = p.size();
-  if (!m_pairs_valid || static_cast<int>(m_built_at.size()) != n)
-    return false;
-  double const limit2 = 0.25 * m_built_skin * m_built_skin;
-  return first_index(n, [&](int i) { return (p.pos[i] - m_built_at[i]).squaredNorm() > limit2; }) ==
-         n;
+  return m_pairs_valid && within_half_skin(p.pos, m_built_at, m_built_skin);
 }
 
 void NonBondedInteractions::build_pair_list(Particles const &p, Vector3d const &box) {

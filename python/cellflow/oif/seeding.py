@@ -245,7 +245,6 @@ def _grow(cell_type, triangles, placed, initial_scale, region, box, stages, grow
               f"{stages} stages (time step {dt:.3g})", flush=True)
     scratch.thermostat.set_langevin(kT=0.0, gamma=0.5 / dt)
     scratch.stability_check = False  # checked above, for the stiffest stage
-    steps = growth_steps
     for k in range(1, stages + 1):
         # Each cell is scaled about its centroid together with its reference
         # shape, so that its membrane keeps its strains: the cells push only
@@ -258,7 +257,7 @@ def _grow(cell_type, triangles, placed, initial_scale, region, box, stages, grow
             cell.nodes.pos = centre + scales[k] / scales[k - 1] * (pos - centre)
             scratch._core.set_cell_type(cell.cell_id, types[k]._core)
         try:
-            scratch.integrator.run(steps * (4 if k == stages else 1))
+            scratch.integrator.run(growth_steps * (4 if k == stages else 1))
         except SimulationError as e:
             raise ParameterError(
                 f"seed_cells: growing the cells failed at scale {scales[k]:.3g} ({e}); ask for "
