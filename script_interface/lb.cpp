@@ -89,6 +89,7 @@ void bind_lb(py::module_ &m) {
       .def_property_readonly("steps", &LBFluid::steps)
       .def_property_readonly("params", &LBFluid::params)
       .def("run", &LBFluid::run, py::arg("steps"), py::call_guard<py::gil_scoped_release>())
+      .def("set_prefetch", &LBFluid::set_prefetch, py::arg("prefetch"))
       .def("set_ext_force_density", &LBFluid::set_ext_force_density)
       .def("ext_force_density", [](LBFluid const &f) { return f.params().ext_force_density; })
       .def("velocity",

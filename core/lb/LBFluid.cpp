@@ -10,6 +10,8 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <type_traits>
+#include <utility>
 
 namespace cellflow::lb {
 
@@ -104,9 +106,18 @@ Vector3d LBFluid::node_position(Vector3i const &node) const {
 namespace {
 /// Nodes per work item of the kernel (a contiguous run of one z plane).
 constexpr std::ptrdiff_t chunk_nodes = 1024;
+// Prefetched kernel: blocks of one cache line of doubles, prefetching this
+// many nodes ahead (64 was the best of 64-512 at 128^3 on this machine).
+constexpr std::ptrdiff_t block_nodes = 8, prefetch_nodes = 64;
+// Populations above this size are prefetched. Measured on one thread here
+// (forcing each kernel in turn, same process): the plain loop wins by 20-25%
+// up to 48^3 (19 MB), the prefetched one from 56^3 (30 MB) on, by 35% there
+// and 50-65% at 64^3-128^3 (1.3-1.5x on 2 threads); this core's share of the
+// L3 cache is 32 MB.
+constexpr std::size_t prefetch_bytes = 24u << 20;
 } // namespace
 
-template <bool ForceField> bool LBFluid::stream_collide() {
+template <bool ForceField, bool Prefetch> bool LBFluid::stream_collide() {
   // In place (AA pattern): from a reversed state each node pulls n_i from the
   // slot opp(i) of its upstream neighbour and pushes its post-collision f_i
   // to slot i of its downstream one; from a natural state it reads slot i and
@@ -148,13 +159,11 @@ template <bool ForceField> bool LBFluid::stream_collide() {
   constexpr double w0 = 1. / 3., w1 = 1. / 18., w2 = 1. / 36.;
   int unstable = 0;
 
-  // one work item: a contiguous run of one z plane; returns 1 if a node broke the limits
-  auto const update = [&](std::ptrdiff_t item) -> int {
+  // nodes [begin, begin + count) of a run (padded indices), returning the
+  // largest squared speed and the density sum (see below); count is a
+  // compile-time constant for the prefetched blocks
+  auto const span = [&](std::ptrdiff_t const begin, auto const count) {
     auto const [gs, as, dg3, rho0, ex, ey, ez, vmax2] = coefficients;
-    int const z = 1 + static_cast<int>(item / chunks);
-    std::ptrdiff_t const chunk = item % chunks;
-    std::ptrdiff_t const begin = m_block.index(0, 1, z) + chunk * chunk_nodes;
-    std::ptrdiff_t const len = std::min(chunk_nodes, plane_len - chunk * chunk_nodes);
     // the force field exists (and is read) only with ForceField
     double *__restrict fx = ForceField ? force + begin : nullptr;
     double *__restrict fy = ForceField ? force + stride + begin : nullptr;
@@ -181,7 +190,7 @@ template <bool ForceField> bool LBFluid::stream_collide() {
     double *p18 = slots[18] + begin;
     double u2_max = 0., rho_sum = 0.;
 #pragma omp simd reduction(max : u2_max) reduction(+ : rho_sum)
-    for (std::ptrdiff_t x = 0; x < len; ++x) {
+    for (std::ptrdiff_t x = 0; x < count; ++x) {
       double const n0 = p0[x], n1 = p1[x], n2 = p2[x], n3 = p3[x], n4 = p4[x], n5 = p5[x],
                    n6 = p6[x], n7 = p7[x], n8 = p8[x], n9 = p9[x], n10 = p10[x], n11 = p11[x],
                    n12 = p12[x], n13 = p13[x], n14 = p14[x], n15 = p15[x], n16 = p16[x],
@@ -270,7 +279,39 @@ template <bool ForceField> bool LBFluid::stream_collide() {
       p18[x] = mask * (e17 + o17);
       p17[x] = mask * (e17 - o17);
     }
-    return static_cast<int>(!(u2_max <= vmax2) || !std::isfinite(rho_sum));
+    return std::pair{u2_max, rho_sum};
+  };
+
+  // one work item: a contiguous run of one z plane; returns 1 if a node broke the limits
+  auto const update = [&](std::ptrdiff_t item) -> int {
+    int const z = 1 + static_cast<int>(item / chunks);
+    std::ptrdiff_t const chunk = item % chunks;
+    std::ptrdiff_t const begin = m_block.index(0, 1, z) + chunk * chunk_nodes;
+    std::ptrdiff_t const len = std::min(chunk_nodes, plane_len - chunk * chunk_nodes);
+    double u2_max = 0., rho_sum = 0.;
+    auto const add = [&](std::pair<double, double> const &r) {
+      u2_max = std::max(u2_max, r.first);
+      rho_sum += r.second;
+    };
+    std::ptrdiff_t x0 = 0;
+    if constexpr (Prefetch) {
+      // Blocks of one cache line per stream, each prefetching the lines
+      // prefetch_nodes ahead: the hardware prefetcher alone does not keep up
+      // with 19 read-modify-write streams (plus mask and force), and the
+      // kernel's memory time and arithmetic would not overlap.
+      for (; x0 + block_nodes <= len; x0 += block_nodes) {
+        std::ptrdiff_t const ahead = begin + x0 + prefetch_nodes;
+        for (double *const p : slots)
+          __builtin_prefetch(p + ahead, 1, 3);
+        __builtin_prefetch(fluid + ahead, 0, 3);
+        if constexpr (ForceField)
+          for (int k = 0; k < 3; ++k)
+            __builtin_prefetch(force + k * stride + ahead, 1, 3);
+        add(span(begin + x0, std::integral_constant<std::ptrdiff_t, block_nodes>{}));
+      }
+    }
+    add(span(begin + x0, len - x0));
+    return static_cast<int>(!(u2_max <= coefficients.vmax2) || !std::isfinite(rho_sum));
   };
   std::ptrdiff_t const items = nz * chunks;
   if (omp_get_max_threads() > 1) {
@@ -285,7 +326,10 @@ template <bool ForceField> bool LBFluid::stream_collide() {
 }
 
 void LBFluid::step() {
-  bool const unstable = m_force_active ? stream_collide<true>() : stream_collide<false>();
+  bool const prefetch = m_prefetch.value_or(m_pop.size() * sizeof(double) > prefetch_bytes);
+  bool const unstable =
+      m_force_active ? (prefetch ? stream_collide<true, true>() : stream_collide<true, false>())
+                     : (prefetch ? stream_collide<false, true>() : stream_collide<false, false>());
   m_reversed = !m_reversed;
   m_force_active = false;
   refresh_derived_slots(true);
@@ -959,7 +1003,9 @@ Vector3d LBFluid::total_momentum() const {
   return p * m_params.agrid / m_params.tau;
 }
 
-template bool LBFluid::stream_collide<true>();
-template bool LBFluid::stream_collide<false>();
+template bool LBFluid::stream_collide<true, true>();
+template bool LBFluid::stream_collide<true, false>();
+template bool LBFluid::stream_collide<false, true>();
+template bool LBFluid::stream_collide<false, false>();
 
 } // namespace cellflow::lb

@@ -32,6 +32,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <utility>
 #include <vector>
 
@@ -126,6 +127,11 @@ public:
   /// Sum over fluid nodes of (sum n c + F/2) * agrid^3 (momentum).
   Vector3d total_momentum() const;
 
+  /// Forces the kernel with (true) or without (false) software prefetch, or
+  /// leaves the choice to the size of the populations (std::nullopt, the
+  /// default). Both give the same results bit for bit; for tests and benchmarks.
+  void set_prefetch(std::optional<bool> prefetch) { m_prefetch = prefetch; }
+
   // --- checkpoints -------------------------------------------------------------
   /// The complete dynamic state: current populations (padded layout, ghosts
   /// included), the pending force field, and the step count. Restoring it into
@@ -146,8 +152,9 @@ public:
 
 private:
   /// The kernel (one step of every node); true if a fluid node broke the
-  /// limits of check_stability().
-  template <bool ForceField> bool stream_collide();
+  /// limits of check_stability(). Prefetch: software prefetch for lattices
+  /// that do not fit in the cache (the same arithmetic, bit for bit).
+  template <bool ForceField, bool Prefetch> bool stream_collide();
   /// Reversed state: the periodic images into the ghost slots that are read.
   void fill_ghosts();
   /// After a step from a reversed state: the ghost slots written into their images.
@@ -213,6 +220,7 @@ private:
   /// the difference from everything outside the kernel.
   aligned_vector<double> m_pop;
   bool m_reversed = true;
+  std::optional<bool> m_prefetch; ///< see set_prefetch()
   /// [3][padded size] extra force, lattice units; allocated by the first
   /// force added (a fluid without particles does without it).
   aligned_vector<double> m_force;

@@ -16,6 +16,8 @@ OpenMP threads, with two references measured in the same run:
 
 64^3 (40 MB of populations) and smaller fit in this machine's 300 MB L3
 cache: they measure the cache, not memory; 128^3 and 192^3 (1.1 GB) do not.
+Then the kernel with and without its software prefetch, alternating in one
+process (the choice between them is made by the size of the populations).
 Also the resident memory of each fluid, and the per-step cost of small
 systems: 10^3 nodes, and the paper's shear-flow lattice (10 x 10 x 12 nodes
 with two moving walls).
@@ -63,6 +65,15 @@ def measure(config):
     # the resident memory of the fluid, before the triads' arrays add theirs
     rss_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     steps = max(10, int(config["updates"] / nodes))
+    if config["kind"] == "kernels":  # the kernel with and without prefetch, alternating
+        best = {"plain": float("inf"), "prefetch": float("inf")}
+        for _ in range(config["repeats"]):
+            for kernel in best:
+                lbf._core.set_prefetch(kernel == "prefetch")
+                start = time.perf_counter()
+                system.integrator.run(steps)
+                best[kernel] = min(best[kernel], time.perf_counter() - start)
+        return {kernel: nodes * steps / t / 1e6 for kernel, t in best.items()}
     best, ratios = float("inf"), []
     for _ in range(config["repeats"]):
         # the roofline of this repeat, measured just before it (the machine's
@@ -108,6 +119,13 @@ def main():
             note = "  (in cache)" if n <= 64 else ""
             print(f"{n:>4}^3 {threads:>7} {r['mlups']:>7.1f} {r['of_roofline']:>11.2f}"
                   f" {r['mlups'] / inplace[threads]:>11.2f} {r['rss_mb']:>7.0f}{note}", flush=True)
+    print()
+    print("the kernel's software prefetch (LBFluid.cpp: on above 24 MB of populations), "
+          "1 thread, MLUPS:")
+    print(f"{'box':>6} {'plain':>7} {'prefetch':>8}")
+    for n in (32, 48, 64, 128):
+        r = run({"kind": "kernels", "n": n, "updates": updates, "repeats": repeats}, 1)
+        print(f"{n:>4}^3 {r['plain']:>7.1f} {r['prefetch']:>8.1f}", flush=True)
     print()
     r = run({"kind": "lb", "n": 10, "updates": updates / 10, "repeats": repeats}, 1)
     print(f"10^3 nodes, 1 thread: {r['steps_per_s']:.0f} steps/s "

@@ -140,3 +140,31 @@ def test_version_2_checkpoints_without_a_checksum_load(tmp_path):
         f.attrs["version"] = 3  # but a version 3 file must carry it
     with pytest.raises(checkpoint.CheckpointError, match="checksum is missing"):
         checkpoint.load(path)
+
+
+def coupled_run(prefetch):
+    # A random flow between a fixed and a moving wall, with a body force and
+    # coupled particles (the force field), on a lattice whose plane rows are
+    # not a multiple of the kernel's 8-node blocks (13 x 17 padded nodes).
+    system, lbf = make_fluid([15, 11, 13], tau=0.1, kinematic_viscosity=1.5,
+                             ext_force_density=[2e-4, 0, 1e-4])
+    lbf._core.set_prefetch(prefetch)
+    lbf.add_boundary(cellflow.shapes.Wall(normal=[0, 0, 1], dist=1.0))
+    lbf.add_boundary(cellflow.shapes.Wall(normal=[0, 0, -1], dist=-12.0), velocity=[0.01, 0, 0])
+    random_flow(system, lbf, 5)
+    rng = np.random.default_rng(7)
+    system.part.add(pos=rng.uniform([0, 0, 2], [15, 11, 11], (20, 3)), mass=1.0)
+    system.thermostat.set_lb(LB_fluid=lbf, gamma=2.0)
+    system.integrator.run(9)  # both layouts, the last step from a reversed one
+    return lbf._core.raw_state()[0], system.part.all().pos, lbf._core.boundary_force(1)
+
+
+def test_prefetched_kernel_is_bit_identical_to_the_plain_one():
+    # The kernel for lattices larger than the cache adds software prefetch in
+    # 8-node blocks, with the remainder of each row done by the plain loop:
+    # the same arithmetic per node, so the same bits. Small lattices use the
+    # plain kernel, so this forces each one on the same flow.
+    plain, prefetched = coupled_run(False), coupled_run(True)
+    assert np.abs(plain[0]).max() > 1e-4  # the flow is not at rest (deviations ~4e-4)
+    for a, b in zip(plain, prefetched):
+        assert np.array_equal(a, b)
