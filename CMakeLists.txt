@@ -31,6 +31,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(VTK 9 REQUIRED COMPONENTS CommonCore CommonDataModel IOXML)
 find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(MPI REQUIRED COMPONENTS CXX) # Debian's Open MPI
 
 add_library(cellflow_warnings INTERFACE)
 target_compile_options(cellflow_warnings INTERFACE -Wall -Wextra -Wpedantic

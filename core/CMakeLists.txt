@@ -2,6 +2,7 @@ add_library(cellflow_core STATIC
   System.cpp
   bonded_interactions/OifGlobalForces.cpp
   bonded_interactions/OifLocalForces.cpp
+  communication/Communicator.cpp
   coupling/LBCoupling.cpp
   integrators/Langevin.cpp
   lb/LBFluid.cpp
@@ -15,6 +16,8 @@ add_library(cellflow_core STATIC
 )
 target_include_directories(cellflow_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(cellflow_core PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX PRIVATE cellflow_warnings)
+# MPI is linked, but its headers stay in communication/Communicator.cpp
+target_link_libraries(cellflow_core PRIVATE MPI::MPI_CXX)
 
 # VTK and HDF5 are heavy: their own target, nothing else sees their headers.
 add_library(cellflow_io STATIC io/vtk.cpp io/h5md.cpp)

@@ -5,7 +5,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 PACKAGES=(build-essential cmake pkg-config file dpkg-dev pybind11-dev libeigen3-dev libboost-dev libhdf5-dev
-          libvtk9-dev libgtest-dev python3-dev python3-numpy python3-scipy python3-matplotlib
+          libvtk9-dev libopenmpi-dev openmpi-bin libgtest-dev python3-dev python3-numpy python3-scipy python3-matplotlib
           python3-h5py python3-pytest python3-vtk9 clang-format
           python3-sphinx python3-myst-parser python3-sphinx-rtd-theme
           python3-nbconvert python3-nbclient python3-nbformat python3-ipykernel)

@@ -1,5 +1,6 @@
 #include "bindings.hpp"
 
+#include "communication/Communicator.hpp"
 #include "io/vtk.hpp"
 #include "lb/LBFluid.hpp"
 #include "shapes/Shape.hpp"
@@ -19,24 +20,31 @@ namespace {
 using lb::LBFluid;
 using Indices = std::vector<int>;
 
-/// Calls fn(out_pointer, node) for every node of the product ix x iy x iz and
-/// returns the array of shape (len(ix), len(iy), len(iz), components).
+/// Calls fn(out_pointer, node) for every node of the product ix x iy x iz
+/// that this rank owns and returns the array of shape (len(ix), len(iy),
+/// len(iz), components), the same on every rank: each entry comes from one
+/// rank, the others add zeros (collective).
 template <typename Fn>
-py::array_t<double> field(Indices const &ix, Indices const &iy, Indices const &iz, int components,
-                          Fn fn) {
+py::array_t<double> field(LBFluid const &fluid, Indices const &ix, Indices const &iy,
+                          Indices const &iz, int components, Fn fn) {
   std::vector<py::ssize_t> shape{static_cast<py::ssize_t>(ix.size()),
                                  static_cast<py::ssize_t>(iy.size()),
                                  static_cast<py::ssize_t>(iz.size())};
   if (components > 1)
     shape.push_back(components);
   py::array_t<double> out(shape);
-  double *data = out.mutable_data();
+  double *const first = out.mutable_data();
+  double *data = first;
   for (int x : ix)
     for (int y : iy)
       for (int z : iz) {
-        fn(data, Vector3i(x, y, z));
+        if (fluid.owns({x, y, z}))
+          fn(data, Vector3i(x, y, z));
+        else
+          std::fill_n(data, components, 0.);
         data += components;
       }
+  communication::Communicator::world().sum(first, static_cast<std::size_t>(data - first));
   return out;
 }
 
@@ -83,8 +91,9 @@ void bind_lb(py::module_ &m) {
       .def_property_readonly("viscosity_lu", &lb::LBParameters::viscosity_lu);
 
   py::class_<LBFluid, std::shared_ptr<LBFluid>>(m, "LBFluid")
-      .def(py::init<lb::LBParameters const &, Vector3d const &>(), py::arg("params"),
-           py::arg("box_l"))
+      .def(py::init<lb::LBParameters const &, Vector3d const &, Vector3i const &>(),
+           py::arg("params"), py::arg("box_l"), py::arg("node_grid") = Vector3i::Zero())
+      .def_property_readonly("rank_grid", &LBFluid::rank_grid)
       .def_property_readonly("shape", &LBFluid::shape)
       .def_property_readonly("steps", &LBFluid::steps)
       .def_property_readonly("params", &LBFluid::params)
@@ -94,26 +103,26 @@ void bind_lb(py::module_ &m) {
       .def("ext_force_density", [](LBFluid const &f) { return f.params().ext_force_density; })
       .def("velocity",
            [](LBFluid const &f, Indices const &ix, Indices const &iy, Indices const &iz) {
-             return field(ix, iy, iz, 3, [&](double *out, Vector3i const &n) {
+             return field(f, ix, iy, iz, 3, [&](double *out, Vector3i const &n) {
                Vector3d const u = f.node_velocity(n);
                out[0] = u[0], out[1] = u[1], out[2] = u[2];
              });
            })
       .def("density",
            [](LBFluid const &f, Indices const &ix, Indices const &iy, Indices const &iz) {
-             return field(ix, iy, iz, 1,
+             return field(f, ix, iy, iz, 1,
                           [&](double *out, Vector3i const &n) { *out = f.node_density(n); });
            })
       .def("population",
            [](LBFluid const &f, Indices const &ix, Indices const &iy, Indices const &iz) {
-             return field(ix, iy, iz, lb::d3q19::Q, [&](double *out, Vector3i const &n) {
+             return field(f, ix, iy, iz, lb::d3q19::Q, [&](double *out, Vector3i const &n) {
                auto const p = f.node_populations(n);
                std::copy(p.begin(), p.end(), out);
              });
            })
       .def("is_boundary",
            [](LBFluid const &f, Indices const &ix, Indices const &iy, Indices const &iz) {
-             return field(ix, iy, iz, 1, [&](double *out, Vector3i const &n) {
+             return field(f, ix, iy, iz, 1, [&](double *out, Vector3i const &n) {
                *out = f.node_is_boundary(n) ? 1. : 0.;
              });
            })
@@ -175,8 +184,11 @@ void bind_lb(py::module_ &m) {
            })
       .def("total_mass", &LBFluid::total_mass)
       .def("total_momentum", &LBFluid::total_momentum)
-      .def("write_vtk",
-           [](LBFluid const &f, std::string const &path) { io::write_lb_vtk(f, path); });
+      .def("write_vtk", [](LBFluid const &f, std::string const &path) {
+        if (communication::Communicator::world().size() > 1)
+          throw std::invalid_argument("LBFluid.write_vtk runs on one rank only for now");
+        io::write_lb_vtk(f, path);
+      });
 }
 
 } // namespace cellflow::bindings

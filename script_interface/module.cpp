@@ -4,6 +4,7 @@
 // StabilityError (a ValueError) get their own Python classes.
 #include "bindings.hpp"
 
+#include "communication/Communicator.hpp"
 #include "utils/errors.hpp"
 
 #include <pybind11/pybind11.h>
@@ -26,6 +27,12 @@ PYBIND11_MODULE(_cellflow, m) {
       PyErr_SetString(stability_error.ptr(), e.what());
     }
   });
+  // the ranks of this run (MPI starts here under mpiexec; see Communicator)
+  using cellflow::communication::Communicator;
+  m.def("mpi_rank", [] { return Communicator::world().rank(); });
+  m.def("mpi_size", [] { return Communicator::world().size(); });
+  m.def(
+      "mpi_abort", [](int code) { Communicator::world().abort(code); }, py::arg("code"));
   cellflow::bindings::bind_shapes(m);
   cellflow::bindings::bind_lb(m);
   cellflow::bindings::bind_system(m);

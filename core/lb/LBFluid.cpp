@@ -1,5 +1,7 @@
 #include "lb/LBFluid.hpp"
 
+#include "communication/Communicator.hpp"
+
 #include "shapes/Shape.hpp"
 #include "utils/errors.hpp"
 #include "utils/parallel.hpp"
@@ -53,10 +55,33 @@ Populations equilibrium(double rho, Vector3d const &j) {
 
 } // namespace
 
-LBFluid::LBFluid(LBParameters const &params, Vector3d const &box_l) : m_params(params) {
-  Vector3i const n(box_nodes(box_l[0], params.agrid, "x"), box_nodes(box_l[1], params.agrid, "y"),
-                   box_nodes(box_l[2], params.agrid, "z"));
-  m_block = LatticeBlock(n, Vector3i::Zero());
+LBFluid::LBFluid(LBParameters const &params, Vector3d const &box_l, Vector3i const &node_grid)
+    : m_params(params) {
+  m_shape = Vector3i(box_nodes(box_l[0], params.agrid, "x"), box_nodes(box_l[1], params.agrid, "y"),
+                     box_nodes(box_l[2], params.agrid, "z"));
+  // this rank's block of the grid of ranks (rank = x + gx (y + gy z)); the
+  // nodes of an axis are shared as evenly as the division allows
+  auto const &comm = communication::Communicator::world();
+  m_rank_grid = communication::rank_grid(comm.size(), node_grid);
+  Vector3i const &g = m_rank_grid;
+  for (int a = 0; a < 3; ++a)
+    if (g[a] > m_shape[a])
+      throw std::invalid_argument("LBFluid: " + std::to_string(g[a]) + " ranks along axis " +
+                                  std::to_string(a) + " need at least as many nodes (got " +
+                                  std::to_string(m_shape[a]) + "); choose another node_grid");
+  Vector3i const at(comm.rank() % g[0], comm.rank() / g[0] % g[1], comm.rank() / (g[0] * g[1]));
+  auto const rank_of = [&](Vector3i const &r) { return r[0] + g[0] * (r[1] + g[1] * r[2]); };
+  Vector3i first, count;
+  for (int a = 0; a < 3; ++a) {
+    first[a] = static_cast<int>(static_cast<long long>(m_shape[a]) * at[a] / g[a]);
+    count[a] = static_cast<int>(static_cast<long long>(m_shape[a]) * (at[a] + 1) / g[a]) - first[a];
+    for (int side = 0; side < 2; ++side) {
+      Vector3i r = at;
+      r[a] = (r[a] + (side ? 1 : g[a] - 1)) % g[a];
+      m_neighbour[a][side] = rank_of(r);
+    }
+  }
+  m_block = LatticeBlock(count, first);
   for (int i = 0; i < Q; ++i)
     m_shift[i] = m_block.shift(c[i][0], c[i][1], c[i][2]);
   // each direction array starts on a cache line
@@ -88,11 +113,46 @@ void LBFluid::set_ext_force_density(Vector3d const &f) {
 }
 
 std::ptrdiff_t LBFluid::local_index(Vector3i const &node) const {
-  Vector3i const &n = m_block.n;
-  Vector3i const folded(fold(node[0] - m_block.offset[0], n[0]),
-                        fold(node[1] - m_block.offset[1], n[1]),
-                        fold(node[2] - m_block.offset[2], n[2]));
-  return m_block.interior_index(folded);
+  // the periodic image in the lattice, then relative to the block; a block
+  // that spans its axis folds there too (its ghosts are its own images)
+  Vector3i local;
+  for (int a = 0; a < 3; ++a) {
+    local[a] = fold(node[a], m_shape[a]) - m_block.offset[a];
+    if (m_rank_grid[a] == 1)
+      local[a] = fold(local[a], m_block.n[a]);
+    else if (local[a] > m_block.n[a]) // the ghost below the first node of the lattice
+      local[a] -= m_shape[a];
+    else if (local[a] < -1)
+      local[a] += m_shape[a];
+  }
+  return m_block.interior_index(local);
+}
+
+bool LBFluid::owns(Vector3i const &node) const {
+  for (int a = 0; a < 3; ++a) {
+    int const local = fold(node[a], m_shape[a]) - m_block.offset[a];
+    if (local < 0 || local >= m_block.n[a])
+      return false;
+  }
+  return true;
+}
+
+int LBFluid::global_boundary(Vector3i const &node) const {
+  Vector3i const &n = m_shape;
+  std::size_t const at =
+      fold(node[0], n[0]) +
+      static_cast<std::size_t>(n[0]) *
+          (fold(node[1], n[1]) + static_cast<std::size_t>(n[1]) * fold(node[2], n[2]));
+  return m_global_boundary[at];
+}
+
+void LBFluid::require_one_rank(char const *what) const {
+  int const ranks = communication::Communicator::world().size();
+  if (ranks > 1)
+    throw std::invalid_argument(
+        std::string("LBFluid: ") + what + " runs on one rank only for now (this run has " +
+        std::to_string(ranks) +
+        "): the fluid is decomposed, the particle coupling and the fluid's I/O are not yet");
 }
 
 Vector3d LBFluid::node_position(Vector3i const &node) const {
@@ -334,7 +394,8 @@ void LBFluid::step() {
   m_force_active = false;
   refresh_derived_slots(true);
   ++m_steps;
-  if (unstable) // the state is complete: the error describes the state after the step
+  // the state is complete: the error describes the state after the step
+  if (communication::Communicator::world().any(unstable))
     check_stability();
 }
 
@@ -345,11 +406,17 @@ void LBFluid::run(long long n) {
 }
 
 void LBFluid::check_stability() const {
-  // Called only when the kernel flagged a node: find the first one for the message.
+  // Called on every rank when a kernel flagged a node: the first such node of
+  // the lattice (z, y, x order) names the error, raised on every rank.
+  auto const &comm = communication::Communicator::world();
   Vector3i const &n = m_block.n;
-  for (int z = 0; z < n[2]; ++z)
-    for (int y = 0; y < n[1]; ++y)
-      for (int x = 0; x < n[0]; ++x) {
+  std::string message;
+  // none found: the largest index the two ints below can hold
+  long long first_index =
+      static_cast<long long>(std::numeric_limits<int>::max()) << 31 | 0x7fffffff;
+  for (int z = 0; z < n[2] && message.empty(); ++z)
+    for (int y = 0; y < n[1] && message.empty(); ++y)
+      for (int x = 0; x < n[0] && message.empty(); ++x) {
         Vector3i const node = Vector3i(x, y, z) + m_block.offset;
         std::ptrdiff_t const idx = local_index(node);
         if (!is_fluid(idx))
@@ -363,79 +430,100 @@ void LBFluid::check_stability() const {
               << " (lattice units), speed " << u
               << " lattice units (limit max_lattice_velocity = " << m_params.max_lattice_velocity
               << "). Reduce the forcing or the wall velocity, or refine tau.";
-          throw SimulationError(msg.str());
+          if (comm.size() > 1)
+            msg << " [found by rank " << comm.rank() << " of " << comm.size() << "]";
+          message = msg.str();
+          first_index = node[0] + static_cast<long long>(m_shape[0]) *
+                                      (node[1] + static_cast<long long>(m_shape[1]) * node[2]);
         }
       }
-  throw SimulationError("LBFluid: the fluid became unstable at LB step " + std::to_string(m_steps));
+  // the rank with the earliest node (its lattice index reduced as two ints)
+  int const high = static_cast<int>(first_index >> 31);
+  int const low = static_cast<int>(first_index & 0x7fffffff);
+  int const best_high = comm.min(high);
+  int const best_low = comm.min(high == best_high ? low : std::numeric_limits<int>::max());
+  bool const earliest = !message.empty() && high == best_high && low == best_low;
+  int const owner = comm.min(earliest ? comm.rank() : comm.size());
+  if (owner == comm.size())
+    throw SimulationError("LBFluid: the fluid became unstable at LB step " +
+                          std::to_string(m_steps));
+  throw SimulationError(comm.broadcast(message, owner));
 }
 
 // ---------------------------------------------------------------------------
 // Ghost layer and boundaries
 // ---------------------------------------------------------------------------
 
+void LBFluid::transfer_layer(int axis, int side, int sign, int from, int to) {
+  // The layer is cut into rows contiguous in memory: single nodes (x layers,
+  // interior y and z), padded x rows (y layers, interior z) or whole padded
+  // planes (z layers), so that a later axis carries the edges and corners an
+  // earlier one filled. To oneself the rows are copied; to another rank they
+  // are packed into one message.
+  LatticeBlock const &b = m_block;
+  Vector3i const &n = b.n;
+  int const px = b.padded[0], py = b.padded[1];
+  auto const for_rows = [&](int layer, auto &&fn) {
+    for (int k = 1; k < Q; ++k) {
+      if (c[k][axis] != sign)
+        continue;
+      double *pk = m_pop.data() + k * b.size;
+      if (axis == 0) {
+        for (int z = 1; z <= n[2]; ++z)
+          for (int y = 1; y <= n[1]; ++y)
+            fn(pk + b.index(layer, y, z), std::ptrdiff_t{1});
+      } else if (axis == 1) {
+        for (int z = 1; z <= n[2]; ++z)
+          fn(pk + b.index(0, layer, z), std::ptrdiff_t{px});
+      } else {
+        fn(pk + b.index(0, 0, layer), static_cast<std::ptrdiff_t>(px) * py);
+      }
+    }
+  };
+  int const dest = m_neighbour[axis][side > 0 ? 1 : 0];
+  int const source = m_neighbour[axis][side > 0 ? 0 : 1];
+  auto const &comm = communication::Communicator::world();
+  if (dest == comm.rank()) { // the block spans the axis: its own periodic image
+    std::ptrdiff_t const layer_stride = axis == 0 ? 1 : axis == 1 ? b.stride_y : b.stride_z;
+    std::ptrdiff_t const delta = (to - from) * layer_stride;
+    for_rows(from, [&](double *row, std::ptrdiff_t len) { std::copy_n(row, len, row + delta); });
+    return;
+  }
+  m_halo_send.clear();
+  for_rows(from, [&](double *row, std::ptrdiff_t len) {
+    m_halo_send.insert(m_halo_send.end(), row, row + len);
+  });
+  m_halo_recv.resize(m_halo_send.size());
+  comm.exchange(m_halo_send.data(), dest, m_halo_recv.data(), source, m_halo_send.size());
+  double const *in = m_halo_recv.data();
+  for_rows(to, [&](double *row, std::ptrdiff_t len) {
+    std::copy_n(in, len, row);
+    in += len;
+  });
+}
+
 void LBFluid::fill_ghosts() {
   // A reversed state: a node near the block edge finds n_i in slot opp(i) of
-  // its upstream neighbour, which may be a ghost: copy the periodic images
-  // into the ghost layer, axis by axis; later axes copy whole padded rows so
-  // that edges and corners are filled as well. Array k is read from ghosts on
-  // the +c_k side only.
-  LatticeBlock const &b = m_block;
-  int const px = b.padded[0], py = b.padded[1];
-  Vector3i const &n = b.n;
-  for (int k = 1; k < Q; ++k) {
-    double *pk = m_pop.data() + k * b.size;
-    if (c[k][0] != 0) {
-      int const ghost = c[k][0] > 0 ? n[0] + 1 : 0;
-      int const image = c[k][0] > 0 ? 1 : n[0];
-      for (int z = 1; z <= n[2]; ++z)
-        for (int y = 1; y <= n[1]; ++y)
-          pk[b.index(ghost, y, z)] = pk[b.index(image, y, z)];
-    }
-    if (c[k][1] != 0) {
-      int const ghost = c[k][1] > 0 ? n[1] + 1 : 0;
-      int const image = c[k][1] > 0 ? 1 : n[1];
-      for (int z = 1; z <= n[2]; ++z)
-        std::copy_n(pk + b.index(0, image, z), px, pk + b.index(0, ghost, z));
-    }
-    if (c[k][2] != 0) {
-      int const ghost = c[k][2] > 0 ? n[2] + 1 : 0;
-      int const image = c[k][2] > 0 ? 1 : n[2];
-      std::copy_n(pk + b.index(0, 0, image), static_cast<std::ptrdiff_t>(px) * py,
-                  pk + b.index(0, 0, ghost));
-    }
+  // its upstream neighbour, which may be a ghost: the ghost layer gets the
+  // neighbouring block's edge layer (the periodic image on one rank), axis by
+  // axis. Array k is read from ghosts on the +c_k side only.
+  Vector3i const &n = m_block.n;
+  for (int axis = 0; axis < 3; ++axis) {
+    transfer_layer(axis, -1, +1, 1, n[axis] + 1); // first layer to the -axis neighbour's ghosts
+    transfer_layer(axis, +1, -1, n[axis], 0);     // last layer to the +axis neighbour's
   }
 }
 
 void LBFluid::fold_ghosts() {
   // After a step from a reversed state, f_i of a node at the block edge went
-  // to slot i of a ghost node on the +c_i side: move it to the periodic image,
-  // in the reverse order of fill_ghosts() (z planes, then y rows, then x), so
-  // that values in edge and corner ghosts reach the interior in two or three
-  // moves.
-  LatticeBlock const &b = m_block;
-  int const px = b.padded[0], py = b.padded[1];
-  Vector3i const &n = b.n;
-  for (int i = 1; i < Q; ++i) {
-    double *pi = m_pop.data() + i * b.size;
-    if (c[i][2] != 0) {
-      int const ghost = c[i][2] > 0 ? n[2] + 1 : 0;
-      int const image = c[i][2] > 0 ? 1 : n[2];
-      std::copy_n(pi + b.index(0, 0, ghost), static_cast<std::ptrdiff_t>(px) * py,
-                  pi + b.index(0, 0, image));
-    }
-    if (c[i][1] != 0) {
-      int const ghost = c[i][1] > 0 ? n[1] + 1 : 0;
-      int const image = c[i][1] > 0 ? 1 : n[1];
-      for (int z = 1; z <= n[2]; ++z)
-        std::copy_n(pi + b.index(0, ghost, z), px, pi + b.index(0, image, z));
-    }
-    if (c[i][0] != 0) {
-      int const ghost = c[i][0] > 0 ? n[0] + 1 : 0;
-      int const image = c[i][0] > 0 ? 1 : n[0];
-      for (int z = 1; z <= n[2]; ++z)
-        for (int y = 1; y <= n[1]; ++y)
-          pi[b.index(image, y, z)] = pi[b.index(ghost, y, z)];
-    }
+  // to slot i of a ghost node on the +c_i side: it belongs to the neighbouring
+  // block's edge layer (the periodic image on one rank). In the reverse order
+  // of fill_ghosts() (z, y, x), so that values in edge and corner ghosts reach
+  // the interior in two or three moves.
+  Vector3i const &n = m_block.n;
+  for (int axis = 2; axis >= 0; --axis) {
+    transfer_layer(axis, +1, +1, n[axis] + 1, 1);
+    transfer_layer(axis, -1, -1, 0, n[axis]);
   }
 }
 
@@ -448,7 +536,7 @@ void LBFluid::refresh_derived_slots(bool after_step) {
 }
 
 void LBFluid::apply_boundary_links() {
-  if (m_links.empty())
+  if (m_boundaries.empty()) // (a rank may have no links of a boundary that others have)
     return;
   double *p = m_pop.data();
   // the momentum handed to each wall, summed per direction first: consecutive
@@ -471,6 +559,7 @@ void LBFluid::apply_boundary_links() {
     // momentum handed to the wall: c_ib (n_ib + n_i) with full populations
     sums[link.boundary * Q + link.dir] += outgoing + reflected + rest * w[link.dir];
   }
+  communication::Communicator::world().sum(sums.data(), sums.size());
   double const to_force = m_params.agrid / (m_params.tau * m_params.tau);
   for (std::size_t b = 0; b < m_boundaries.size(); ++b) {
     Vector3d momentum = Vector3d::Zero();
@@ -506,21 +595,32 @@ void LBFluid::rebuild_boundaries() {
   // their weights and slots depend on which nodes are fluid
   m_stencils.valid = m_stencils.valid_nodes = false;
   Vector3i const &n = m_block.n;
+  // the geometry of the whole lattice, on every rank: links and coupling
+  // stencils at a block edge need the nodes beyond it
+  Vector3i const &shape = m_shape;
+  m_global_boundary.assign(static_cast<std::size_t>(shape.prod()), -1);
+  if (!m_boundaries.empty())
+    for (int z = 0; z < shape[2]; ++z)
+      for (int y = 0; y < shape[1]; ++y)
+        for (int x = 0; x < shape[0]; ++x) {
+          Vector3d const pos = node_position({x, y, z});
+          for (std::size_t b = 0; b < m_boundaries.size(); ++b)
+            if (m_boundaries[b].shape->is_inside(pos)) {
+              m_global_boundary[x + static_cast<std::size_t>(shape[0]) *
+                                        (y + static_cast<std::size_t>(shape[1]) * z)] =
+                  static_cast<std::int16_t>(b);
+              break;
+            }
+        }
   std::fill(m_mask.begin(), m_mask.end(), 0.);
   std::fill(m_boundary.begin(), m_boundary.end(), -1);
   for (int z = 0; z < n[2]; ++z)
     for (int y = 0; y < n[1]; ++y)
       for (int x = 0; x < n[0]; ++x) {
-        Vector3i const node = Vector3i(x, y, z) + m_block.offset;
-        Vector3d const pos = node_position(node);
         std::ptrdiff_t const idx = m_block.interior_index({x, y, z});
-        m_mask[idx] = 1.;
-        for (std::size_t b = 0; b < m_boundaries.size(); ++b)
-          if (m_boundaries[b].shape->is_inside(pos)) {
-            m_mask[idx] = 0.;
-            m_boundary[idx] = static_cast<std::int16_t>(b);
-            break;
-          }
+        int const b = global_boundary(Vector3i(x, y, z) + m_block.offset);
+        m_mask[idx] = b < 0 ? 1. : 0.;
+        m_boundary[idx] = static_cast<std::int16_t>(b);
       }
   // A solid node is at rest: in a reversed state its slots hold what it sends,
   // zero deviation. (In a natural state its slots hold what it receives; the
@@ -541,11 +641,9 @@ void LBFluid::rebuild_boundaries() {
         if (!is_fluid(idx))
           continue;
         for (int i = 1; i < Q; ++i) {
-          Vector3i const from = node - Vector3i(c[i][0], c[i][1], c[i][2]);
-          std::ptrdiff_t const from_idx = local_index(from);
-          if (is_fluid(from_idx))
+          int const b = global_boundary(node - Vector3i(c[i][0], c[i][1], c[i][2]));
+          if (b < 0)
             continue;
-          int const b = m_boundary[from_idx];
           Vector3d const uw = m_boundaries[b].velocity * to_lu;
           double const cu = c[i][0] * uw[0] + c[i][1] * uw[1] + c[i][2] * uw[2];
           m_links.push_back({i * m_block.size + idx, opposite[i] * m_block.size + idx - m_shift[i],
@@ -579,7 +677,7 @@ Vector3d LBFluid::node_force_lu(std::ptrdiff_t idx) const {
 }
 
 double LBFluid::node_density(Vector3i const &node) const {
-  std::ptrdiff_t const idx = local_index(node);
+  std::ptrdiff_t const idx = owned_index(node);
   if (!is_fluid(idx))
     return m_params.density;
   double const a = m_params.agrid;
@@ -587,7 +685,7 @@ double LBFluid::node_density(Vector3i const &node) const {
 }
 
 Vector3d LBFluid::node_velocity(Vector3i const &node) const {
-  std::ptrdiff_t const idx = local_index(node);
+  std::ptrdiff_t const idx = owned_index(node);
   if (!is_fluid(idx))
     return m_boundaries[m_boundary[idx]].velocity;
   auto const [rho, j] = moments(idx);
@@ -609,7 +707,7 @@ std::pair<double, Vector3d> LBFluid::moments(std::ptrdiff_t idx) const {
 }
 
 Populations LBFluid::node_populations(Vector3i const &node) const {
-  Populations n = gather(local_index(node));
+  Populations n = gather(owned_index(node));
   double const a3 = std::pow(m_params.agrid, 3);
   for (int i = 0; i < Q; ++i)
     n[i] = (n[i] + w[i] * m_rho0_lu) / a3;
@@ -624,17 +722,20 @@ void LBFluid::set_node_populations(Vector3i const &node, Populations const &pop_
     rho += pop_in[i];
   }
   require(rho > 0., "LBFluid", "population", "a set with positive sum (density)", rho);
-  std::ptrdiff_t const idx = local_index(node);
-  require(is_fluid(idx), "LBFluid", "node", "a fluid node (not a boundary node)", node.transpose());
+  require(global_boundary(node) < 0, "LBFluid", "node", "a fluid node (not a boundary node)",
+          node.transpose());
   for (int i = 0; i < Q; ++i) {
     Vector3i const from = node - Vector3i(c[i][0], c[i][1], c[i][2]);
-    std::ptrdiff_t const from_idx = local_index(from);
-    if (!is_fluid(from_idx))
+    if (global_boundary(from) >= 0)
       continue; // a bounce-back link: set by the boundary, not free
     // reversed state: n_i lives in slot opp(i) of the upstream neighbour
-    // (written at its interior image; fill_ghosts() copies it to the ghost)
-    std::ptrdiff_t const at =
-        m_reversed ? opposite[i] * m_block.size + from_idx : i * m_block.size + idx;
+    // (written at its interior image, by its rank; fill_ghosts() copies it
+    // to the ghosts)
+    Vector3i const &holder = m_reversed ? from : node;
+    if (!owns(holder))
+      continue;
+    std::ptrdiff_t const at = m_reversed ? opposite[i] * m_block.size + local_index(from)
+                                         : i * m_block.size + local_index(node);
     m_pop[at] = pop_in[i] * a3 - w[i] * m_rho0_lu;
   }
   refresh_derived_slots(false);
@@ -651,9 +752,11 @@ void LBFluid::set_node_density_velocity(Vector3i const &node, double rho, Vector
           u.norm());
   double const a3 = std::pow(m_params.agrid, 3);
   double const rho_lu = rho * a3;
-  // equilibrium for the half-step velocity: j = rho u - F/2
-  std::ptrdiff_t const idx = local_index(node);
-  Vector3d const j = rho_lu * u * m_params.velocity_to_lu() - 0.5 * node_force_lu(idx);
+  // equilibrium for the half-step velocity: j = rho u - F/2 (the pending
+  // force field is known to the owner only: the particle coupling, which
+  // writes it, runs on one rank)
+  Vector3d const force = owns(node) ? node_force_lu(local_index(node)) : m_ext_force_lu;
+  Vector3d const j = rho_lu * u * m_params.velocity_to_lu() - 0.5 * force;
   Populations f = equilibrium(rho_lu, j);
   for (auto &v : f)
     v /= a3;
@@ -661,11 +764,19 @@ void LBFluid::set_node_density_velocity(Vector3i const &node, double rho, Vector
 }
 
 bool LBFluid::node_is_boundary(Vector3i const &node) const {
-  return !is_fluid(local_index(node));
+  return global_boundary(node) >= 0;
 }
 
 int LBFluid::node_boundary(Vector3i const &node) const {
-  return m_boundary[local_index(node)];
+  return global_boundary(node);
+}
+
+std::ptrdiff_t LBFluid::owned_index(Vector3i const &node) const {
+  if (!owns(node))
+    throw std::invalid_argument("LBFluid: node (" + std::to_string(node[0]) + ", " +
+                                std::to_string(node[1]) + ", " + std::to_string(node[2]) +
+                                ") is not on this rank");
+  return local_index(node);
 }
 
 void LBFluid::allocate_force_field() {
@@ -674,6 +785,8 @@ void LBFluid::allocate_force_field() {
 }
 
 void LBFluid::add_node_force_density(Vector3i const &node, Vector3d const &f) {
+  if (!owns(node))
+    return;
   std::ptrdiff_t const idx = local_index(node);
   Vector3d const f_lu = f * m_params.force_density_to_lu();
   allocate_force_field();
@@ -851,6 +964,7 @@ void LBFluid::number_stencil_nodes() {
 void LBFluid::interpolate_velocities(std::vector<Vector3d> const &pos, bool half_force,
                                      std::vector<Vector3d> &u,
                                      std::vector<double> *self_coefficient) {
+  require_one_rank("the particle coupling");
   build_stencils(pos);
   Stencils const &st = m_stencils;
   int const slots = static_cast<int>(st.node.size());
@@ -891,6 +1005,7 @@ void LBFluid::interpolate_velocities(std::vector<Vector3d> const &pos, bool half
 }
 
 void LBFluid::spread_forces(std::vector<Vector3d> const &pos, std::vector<Vector3d> const &forces) {
+  require_one_rank("the particle coupling");
   require(forces.size() == pos.size(), "LBFluid.spread_forces", "forces", "one per position",
           forces.size());
   if (pos.empty())
@@ -945,6 +1060,7 @@ void LBFluid::spread_forces(std::vector<Vector3d> const &pos, std::vector<Vector
 }
 
 LBFluid::RawState LBFluid::raw_state() const {
+  require_one_rank("raw_state (checkpoints)");
   RawState state;
   state.populations.assign(m_pop.begin(), m_pop.end());
   state.force.assign(m_force.begin(), m_force.end());
@@ -955,6 +1071,7 @@ LBFluid::RawState LBFluid::raw_state() const {
 }
 
 void LBFluid::set_raw_state(RawState const &state) {
+  require_one_rank("set_raw_state (checkpoints)");
   require(state.populations.size() == m_pop.size(), "LBFluid", "populations",
           ("a state of this lattice (" + std::to_string(m_pop.size()) + " values)").c_str(),
           state.populations.size());
@@ -987,6 +1104,7 @@ double LBFluid::total_mass() const {
         if (is_fluid(idx))
           mass += moments(idx).first;
       }
+  communication::Communicator::world().sum(&mass, 1);
   return mass;
 }
 
@@ -1000,6 +1118,7 @@ Vector3d LBFluid::total_momentum() const {
         if (is_fluid(idx))
           p += moments(idx).second + 0.5 * node_force_lu(idx);
       }
+  communication::Communicator::world().sum(p.data(), 3);
   return p * m_params.agrid / m_params.tau;
 }
 

@@ -21,6 +21,14 @@
 /// writes the same 19 slots and no second grid is needed. Ghost slots and
 /// bounce-back links are set after each step (refresh_derived_slots()), so the
 /// kernel itself has no branch on the geometry.
+///
+/// Domain decomposition: the lattice is split into blocks over a grid of
+/// ranks (communication::Communicator); each rank updates its block, and the
+/// ghost layer is exchanged by messages (with oneself, a copy). The geometry
+/// (which node is solid) is known on every rank. Node getters answer for the
+/// nodes this rank owns (owns()); totals and wall forces are summed over the
+/// ranks. Every function that changes the state or reads totals is collective.
+/// The particle coupling works on one rank only, for now.
 #pragma once
 
 #include "lb/D3Q19.hpp"
@@ -53,12 +61,23 @@ struct LBBoundary {
 
 class LBFluid {
 public:
-  /// @throws std::invalid_argument if box_l is not a positive multiple of agrid.
-  LBFluid(LBParameters const &params, Vector3d const &box_l);
+  /// @param node_grid ranks along each axis (0: chosen, see communication::rank_grid()).
+  /// @throws std::invalid_argument if box_l is not a positive multiple of
+  ///         agrid, or the grid of ranks does not fit the ranks or the lattice.
+  LBFluid(LBParameters const &params, Vector3d const &box_l,
+          Vector3i const &node_grid = Vector3i::Zero());
 
   LBParameters const &params() const { return m_params; }
-  Vector3i const &shape() const { return m_block.n; }
-  Vector3d box_l() const { return m_block.n.cast<double>() * m_params.agrid; }
+  /// Nodes of the whole lattice along each axis.
+  Vector3i const &shape() const { return m_shape; }
+  Vector3d box_l() const { return m_shape.cast<double>() * m_params.agrid; }
+  /// Ranks along each axis.
+  Vector3i const &rank_grid() const { return m_rank_grid; }
+  /// This rank's block: its first node and its nodes per axis.
+  LatticeBlock const &block() const { return m_block; }
+  /// Whether this rank holds the node (global indices, folded periodically):
+  /// the node getters answer for such nodes only.
+  bool owns(Vector3i const &node) const;
   long long steps() const { return m_steps; }
 
   /// Advance the fluid by one LB time step tau.
@@ -73,6 +92,8 @@ public:
   void set_ext_force_density(Vector3d const &f);
 
   // --- node access (global node indices, folded periodically) ---------------
+  // Getters: nodes this rank owns (owns()). Setters: collective, every rank
+  // passes the same values (a node's populations may sit on its neighbours).
   double node_density(Vector3i const &node) const;
   /// Half-step corrected velocity (sum n c + F/2)/rho; the wall velocity on a boundary node.
   Vector3d node_velocity(Vector3i const &node) const;
@@ -86,7 +107,7 @@ public:
   int node_boundary(Vector3i const &node) const;
 
   /// Adds a force density (physical units) that acts during the next step only
-  /// (used by particle coupling).
+  /// (used by particle coupling); ignored on ranks that do not own the node.
   void add_node_force_density(Vector3i const &node, Vector3d const &f);
 
   // --- particle coupling (batched) ---------------------------------------------
@@ -122,7 +143,7 @@ public:
   void clear_boundaries();
   std::vector<LBBoundary> const &boundaries() const { return m_boundaries; }
 
-  // --- totals (physical units, fluid nodes only) ------------------------------
+  // --- totals (physical units, fluid nodes only, summed over the ranks) -------
   double total_mass() const;
   /// Sum over fluid nodes of (sum n c + F/2) * agrid^3 (momentum).
   Vector3d total_momentum() const;
@@ -136,7 +157,7 @@ public:
   /// The complete dynamic state: current populations (padded layout, ghosts
   /// included), the pending force field, and the step count. Restoring it into
   /// a fluid with the same parameters, box and boundaries continues the run
-  /// bit for bit.
+  /// bit for bit. One rank only, for now.
   struct RawState {
     std::vector<double> populations, force;
     bool force_active = false;
@@ -159,13 +180,24 @@ private:
   void fill_ghosts();
   /// After a step from a reversed state: the ghost slots written into their images.
   void fold_ghosts();
+  /// Copies layer @p from of this block to layer @p to of the neighbour on
+  /// side @p side (+1 or -1) of @p axis, for the arrays k with sign(c_k) ==
+  /// @p sign along it, while receiving the same from the other side.
+  void transfer_layer(int axis, int side, int sign, int from, int to);
+  /// @throws std::invalid_argument on more than one rank (what needs it is not decomposed yet).
+  void require_one_rank(char const *what) const;
+  /// Solid node: the boundary owning a node, -1 for fluid (any node, any rank).
+  int global_boundary(Vector3i const &node) const;
   /// Ghost slots (fill_ghosts, or fold_ghosts @p after_step) and bounce-back links.
   void refresh_derived_slots(bool after_step);
   void apply_boundary_links();
   void allocate_force_field();
   void rebuild_boundaries();
   void check_stability() const;
+  /// Padded index of an owned node (or of a node in the ghost layer).
   std::ptrdiff_t local_index(Vector3i const &node) const;
+  /// local_index() of an owned node. @throws std::invalid_argument for another.
+  std::ptrdiff_t owned_index(Vector3i const &node) const;
   /// Index in m_pop of population i of the node at padded index @p idx (the
   /// value it collides in the next step).
   std::ptrdiff_t slot(int i, std::ptrdiff_t idx) const;
@@ -207,6 +239,10 @@ private:
   };
 
   LBParameters m_params;
+  Vector3i m_shape = Vector3i::Zero();     ///< nodes of the whole lattice
+  Vector3i m_rank_grid = Vector3i::Ones(); ///< ranks along each axis
+  /// ranks of the neighbouring blocks, [axis][0: the -1 side, 1: the +1 side]
+  std::array<std::array<int, 2>, 3> m_neighbour{};
   LatticeBlock m_block;
   std::array<std::ptrdiff_t, d3q19::Q> m_shift{};
   /// The populations, [Q][padded size], one array streamed in place (the AA
@@ -227,6 +263,9 @@ private:
   bool m_force_active = false;
   aligned_vector<double> m_mask;        ///< 1 for fluid nodes, 0 for solid and ghost (padded index)
   std::vector<std::int16_t> m_boundary; ///< owning boundary per node, -1 for fluid
+  /// owning boundary of every node of the whole lattice (x fastest), -1 for fluid
+  std::vector<std::int16_t> m_global_boundary;
+  std::vector<double> m_halo_send, m_halo_recv; ///< transfer_layer() buffers
   std::vector<LBBoundary> m_boundaries;
   std::vector<Link> m_links;
   std::vector<double> m_link_sums; ///< per boundary and direction, reused every step

@@ -15,7 +15,7 @@ paper's natural system (um, us, 1e-15 kg).
 
 from ._cellflow import SimulationError, StabilityError
 from ._params import ParameterError
-from . import lb, shapes, units, oif, friction, calibration, io, checkpoint
+from . import mpi, lb, shapes, units, oif, friction, calibration, io, checkpoint
 from .system import System
 
 # The extension registers these two without a docstring.
@@ -34,6 +34,6 @@ coupling) and the membrane modes of each cell (see :mod:`cellflow.stability`).
 The message says what is too large and which node mass or time step would be
 stable."""
 
-__all__ = ["System", "lb", "shapes", "units", "oif", "friction", "calibration", "io", "checkpoint", "SimulationError",
+__all__ = ["System", "mpi", "lb", "shapes", "units", "oif", "friction", "calibration", "io", "checkpoint", "SimulationError",
            "StabilityError", "ParameterError"]
 __version__ = "0.1.0"

@@ -56,12 +56,16 @@ class LBFluid:
     max_lattice_velocity : float, optional
         A run stops with :class:`cellflow.SimulationError` once a node moves
         faster than this, in lattice units (default 0.3; the speed of sound is 0.577).
+    node_grid : 3 ints, optional
+        Under ``mpiexec``: ranks along x, y, z (their product the number of
+        ranks; 0 on an axis: chosen). Default: as even as possible (see
+        :mod:`cellflow.mpi`). The results do not depend on it.
     """
 
     def __init__(self, **kwargs):
         p = parse("LBFluid", kwargs, required=("agrid", "tau", "density", "kinematic_viscosity"),
                   optional={"ext_force_density": (0., 0., 0.), "bulk_viscosity": None,
-                            "max_lattice_velocity": 0.3})
+                            "max_lattice_velocity": 0.3, "node_grid": (0, 0, 0)})
         bulk = -1.0 if p["bulk_viscosity"] is None else real(
             "LBFluid", "bulk_viscosity", p["bulk_viscosity"])
         if p["bulk_viscosity"] is not None and bulk <= 0:
@@ -75,6 +79,11 @@ class LBFluid:
             ext_force_density=vector3("LBFluid", "ext_force_density", p["ext_force_density"]),
             max_lattice_velocity=real("LBFluid", "max_lattice_velocity",
                                       p["max_lattice_velocity"]))
+        grid = np.asarray(p["node_grid"])
+        if grid.shape != (3,) or not np.issubdtype(grid.dtype, np.integer) or (grid < 0).any():
+            raise ValueError(
+                f"LBFluid: 'node_grid' must be 3 integers >= 0 (got {p['node_grid']!r})")
+        self._node_grid = [int(g) for g in grid]
         self._core = None
         self._boundaries = []
         self._warn_if_inaccurate()
@@ -132,7 +141,7 @@ class LBFluid:
 
     # -- lattice ------------------------------------------------------------
     def _attach(self, box_l):
-        core = _cellflow.LBFluid(self._params, np.asarray(box_l, dtype=float))
+        core = _cellflow.LBFluid(self._params, np.asarray(box_l, dtype=float), self._node_grid)
         for b in self._boundaries:
             b._register(core)
         return core

@@ -1,0 +1,130 @@
+#include "communication/Communicator.hpp"
+
+#include <mpi.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <stdexcept>
+#include <vector>
+
+namespace cellflow::communication {
+
+namespace {
+
+/// Whether this process was started by a process manager (mpiexec).
+bool started_by_mpiexec() {
+  for (char const *name : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_RANK", "PMI_SIZE"})
+    if (std::getenv(name))
+      return true;
+  return false;
+}
+
+bool mpi_active() {
+  int initialized = 0, finalized = 0;
+  MPI_Initialized(&initialized);
+  MPI_Finalized(&finalized);
+  return initialized && !finalized;
+}
+
+void finalize() {
+  if (mpi_active())
+    MPI_Finalize();
+}
+
+} // namespace
+
+Communicator::Communicator() {
+  int initialized = 0;
+  MPI_Initialized(&initialized);
+  if (!initialized && !started_by_mpiexec())
+    return; // one rank, no MPI
+  if (!initialized) {
+    int provided = 0; // OpenMP threads never call MPI
+    MPI_Init_thread(nullptr, nullptr, MPI_THREAD_FUNNELED, &provided);
+    std::atexit(finalize);
+  }
+  MPI_Comm_rank(MPI_COMM_WORLD, &m_rank);
+  MPI_Comm_size(MPI_COMM_WORLD, &m_size);
+}
+
+Communicator const &Communicator::world() {
+  static Communicator const instance;
+  return instance;
+}
+
+void Communicator::sum(double *data, std::size_t n) const {
+  if (m_size > 1 && n > 0)
+    MPI_Allreduce(MPI_IN_PLACE, data, static_cast<int>(n), MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+}
+
+bool Communicator::any(bool local) const {
+  int value = local ? 1 : 0;
+  if (m_size > 1)
+    MPI_Allreduce(MPI_IN_PLACE, &value, 1, MPI_INT, MPI_LOR, MPI_COMM_WORLD);
+  return value != 0;
+}
+
+int Communicator::min(int local) const {
+  if (m_size > 1)
+    MPI_Allreduce(MPI_IN_PLACE, &local, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
+  return local;
+}
+
+std::string Communicator::broadcast(std::string const &value, int root) const {
+  if (m_size == 1)
+    return value;
+  int length = m_rank == root ? static_cast<int>(value.size()) : 0;
+  MPI_Bcast(&length, 1, MPI_INT, root, MPI_COMM_WORLD);
+  std::string out = m_rank == root ? value : std::string(static_cast<std::size_t>(length), ' ');
+  MPI_Bcast(out.data(), length, MPI_CHAR, root, MPI_COMM_WORLD);
+  return out;
+}
+
+void Communicator::exchange(double const *send, int dest, double *recv, int source,
+                            std::size_t n) const {
+  if (dest == m_rank && source == m_rank) {
+    std::copy_n(send, n, recv);
+    return;
+  }
+  MPI_Sendrecv(send, static_cast<int>(n), MPI_DOUBLE, dest, 0, recv, static_cast<int>(n),
+               MPI_DOUBLE, source, 0, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+}
+
+void Communicator::abort(int code) const {
+  if (m_size > 1)
+    MPI_Abort(MPI_COMM_WORLD, code);
+  std::exit(code);
+}
+
+Vector3i rank_grid(int ranks, Vector3i const &fixed) {
+  int given = 1;
+  for (int a = 0; a < 3; ++a) {
+    if (fixed[a] < 0)
+      throw std::invalid_argument("rank grid: 'node_grid' entries must be >= 0 (0: chosen)");
+    given *= fixed[a] > 0 ? fixed[a] : 1;
+  }
+  if (ranks % given != 0 || (fixed.minCoeff() > 0 && given != ranks))
+    throw std::invalid_argument("rank grid: 'node_grid' " + std::to_string(fixed[0]) + " x " +
+                                std::to_string(fixed[1]) + " x " + std::to_string(fixed[2]) +
+                                " does not fit " + std::to_string(ranks) + " ranks");
+  // MPI_Dims_create without MPI (it may not be initialised): the free axes
+  // share the remaining factor, the largest prime factors first
+  Vector3i dims = fixed;
+  int rest = ranks / given;
+  std::vector<int> factors;
+  for (int p = 2; rest > 1; ++p)
+    for (; rest % p == 0; rest /= p)
+      factors.push_back(p);
+  for (auto it = factors.rbegin(); it != factors.rend(); ++it) {
+    int best = -1;
+    for (int a = 0; a < 3; ++a)
+      if (fixed[a] == 0 && (best < 0 || std::max(dims[a], 1) < std::max(dims[best], 1)))
+        best = a;
+    dims[best] = std::max(dims[best], 1) * *it;
+  }
+  for (int a = 0; a < 3; ++a)
+    dims[a] = std::max(dims[a], 1);
+  return dims;
+}
+
+} // namespace cellflow::communication

@@ -1,0 +1,50 @@
+/// @file The ranks of a run and the few collective operations the core needs.
+///
+/// SPMD, as in LAMMPS or HOOMD-blue: every rank runs the same script. A
+/// process started by mpiexec joins MPI_COMM_WORLD; one started without it is
+/// a run of one rank and never initialises MPI, so that a serial run pays
+/// nothing for it. Either way the core calls the same functions: with one rank
+/// they are copies. MPI's header stays in Communicator.cpp.
+#pragma once
+
+#include "utils/Vector.hpp"
+
+#include <cstddef>
+#include <string>
+
+namespace cellflow::communication {
+
+class Communicator {
+public:
+  /// The ranks of this run (initialises MPI on first use under mpiexec).
+  static Communicator const &world();
+
+  int rank() const { return m_rank; }
+  int size() const { return m_size; }
+
+  /// Element-wise sum over the ranks, in place, on every rank.
+  void sum(double *data, std::size_t n) const;
+  /// True on every rank if @p local is true on any.
+  bool any(bool local) const;
+  /// The smallest value over the ranks, on every rank.
+  int min(int local) const;
+  /// Rank @p root's string, on every rank.
+  std::string broadcast(std::string const &value, int root) const;
+  /// Sends @p n doubles to rank @p dest while receiving @p n from rank
+  /// @p source (to oneself: a copy). All ranks call it together.
+  void exchange(double const *send, int dest, double *recv, int source, std::size_t n) const;
+  /// Ends every rank of the run (MPI_Abort); with one rank, std::exit.
+  [[noreturn]] void abort(int code) const;
+
+private:
+  Communicator();
+  int m_rank = 0, m_size = 1;
+};
+
+/// A grid of ranks over the three axes for @p ranks ranks: the axes given
+/// (non-zero) in @p fixed are kept, the others chosen as MPI_Dims_create does
+/// (as equal as possible, larger first).
+/// @throws std::invalid_argument if the fixed axes do not divide @p ranks.
+Vector3i rank_grid(int ranks, Vector3i const &fixed);
+
+} // namespace cellflow::communication

@@ -1,0 +1,40 @@
+"""Run by test_mpi.py on 2 ranks: what each rank sees of errors."""
+import json
+import sys
+
+import cellflow
+
+out, case = sys.argv[1], sys.argv[2]
+result = {}
+system = cellflow.System(box_l=[8.0, 4.0, 1.0], time_step=1.0)
+grid = json.loads(sys.argv[3]) if case == "grid" else [2, 1, 1]
+lbf = cellflow.lb.LBFluid(agrid=1.0, tau=1.0, density=1.0, kinematic_viscosity=1 / 6,
+                          node_grid=grid)
+try:
+    system.lb = lbf
+except ValueError as e:
+    result["error"] = str(e)
+if case == "unstable":
+    # rank 1's half (x >= 4) just below the Mach guard, pushed over it by a
+    # force that acts there only: only rank 1 sees the fluid break
+    lbf[4:8, :, :].velocity = [0.29, 0, 0]
+    for x in range(4, 8):
+        for y in range(4):
+            lbf._core.add_node_force_density([x, y, 0], [0.2, 0, 0])
+    try:
+        system.integrator.run(1)
+    except cellflow.SimulationError as e:
+        result["error"] = str(e)
+elif case == "coupling":
+    system.part.add(pos=[1.0, 1.0, 1.0])
+    try:
+        system.thermostat.set_lb(LB_fluid=lbf, gamma=1.0)
+        system.integrator.run(1)
+    except ValueError as e:
+        result["error"] = str(e)
+elif case == "uncaught":
+    if cellflow.mpi.rank == 1:
+        raise RuntimeError("an error on rank 1 only")
+    lbf[:, :, :].velocity  # a collective: rank 0 would wait here for ever
+with open(f"{out}_{cellflow.mpi.rank}.json", "w") as f:
+    json.dump(result, f)

@@ -1,0 +1,107 @@
+"""Domain decomposition over MPI (Debian's Open MPI): the fluid on 2 ranks
+gives the fluid on 1 rank bit for bit, whichever axis is split; getters agree
+on every rank; an error on one rank reaches all of them.
+
+Each case runs `mpiexec -n 2 --oversubscribe` on a script of mpi_scripts/
+(as root with --allow-run-as-root, as in CI containers)."""
+
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+HERE = os.path.dirname(__file__)
+SCRIPTS = os.path.join(HERE, "mpi_scripts")
+
+pytestmark = pytest.mark.skipif(shutil.which("mpiexec") is None,
+                                reason="mpiexec (Debian's openmpi-bin) not installed")
+
+
+def run(script, ranks, *args, timeout=120, check=True):
+    """Runs scripts/<script> on `ranks` ranks (without mpiexec for 1)."""
+    command = [sys.executable, os.path.join(SCRIPTS, script), *map(str, args)]
+    env = dict(os.environ)
+    if ranks > 1:
+        launcher = ["mpiexec", "-n", str(ranks), "--oversubscribe"]
+        if os.geteuid() == 0:
+            launcher.append("--allow-run-as-root")
+        # a preloaded sanitizer runtime is for the ranks, not for mpiexec
+        preload = env.pop("LD_PRELOAD", None)
+        if preload:
+            launcher += ["-x", f"LD_PRELOAD={preload}"]
+        command = launcher + command
+    return subprocess.run(command, env=env, capture_output=True, text=True, timeout=timeout,
+                          check=check)
+
+
+@pytest.fixture(scope="module")
+def serial(tmp_path_factory):
+    out = str(tmp_path_factory.mktemp("serial") / "fluid")
+    run("fluid.py", 1, out, "[1, 1, 1]")
+    return dict(np.load(out + "_0.npz"))
+
+
+@pytest.mark.parametrize("grid", [[2, 1, 1], [1, 2, 1], [1, 1, 2]], ids=["x", "y", "z"])
+def test_fluid_on_two_ranks_is_bit_identical(serial, grid, tmp_path):
+    # The update of a node depends on its 19 neighbours only, and the halo
+    # exchange copies values: the fields agree bit for bit. The totals and the
+    # wall force are sums over the ranks, in another order: round-off, 1e-13
+    # of the value (measured 2e-16).
+    out = str(tmp_path / "fluid")
+    result = run("fluid.py", 2, out, json.dumps(grid))
+    assert result.stdout.count("done") == 1  # rank 0 prints, rank 1 does not
+    ranks = [dict(np.load(f"{out}_{r}.npz")) for r in range(2)]
+    for rank in ranks:
+        assert list(rank["grid"]) == grid and int(rank["ranks"]) == 2
+        for key in ("velocity", "density", "population"):
+            assert np.array_equal(rank[key], serial[key]), key
+        for key in ("mass", "momentum", "wall_force"):
+            np.testing.assert_allclose(rank[key], serial[key], rtol=1e-13,
+                                       atol=1e-13 * np.abs(serial[key]).max(), err_msg=key)
+    assert np.abs(serial["velocity"]).max() > 5e-3  # the fluid moves (wall 0.01)
+
+
+def test_error_on_one_rank_is_raised_on_all(tmp_path):
+    # Only rank 1 holds nodes that break the Mach guard; both ranks raise
+    # SimulationError with the same message, naming a node of rank 1's half
+    # (x >= 4) and the rank.
+    out = str(tmp_path / "err")
+    run("errors.py", 2, out, "unstable")
+    messages = []
+    for r in range(2):
+        with open(f"{out}_{r}.json") as f:
+            messages.append(json.load(f)["error"])
+    assert messages[0] == messages[1]
+    node = re.search(r"node \((\d+), (\d+), (\d+)\)", messages[0])
+    assert node and int(node.group(1)) >= 4 and "found by rank 1 of 2" in messages[0]
+
+
+def test_coupling_is_refused_on_two_ranks(tmp_path):
+    out = str(tmp_path / "err")
+    run("errors.py", 2, out, "coupling")
+    for r in range(2):
+        with open(f"{out}_{r}.json") as f:
+            assert "one rank only" in json.load(f)["error"]
+
+
+def test_uncaught_exception_ends_every_rank(tmp_path):
+    # rank 0 waits in a collective that rank 1 never reaches: the uncaught
+    # exception on rank 1 must end the run with its message, not hang
+    result = run("errors.py", 2, str(tmp_path / "err"), "uncaught", timeout=60, check=False)
+    assert result.returncode != 0
+    assert "rank 1 of 2" in result.stderr and "an error on rank 1 only" in result.stderr
+
+
+@pytest.mark.parametrize("grid, message", [([3, 1, 1], "does not fit 2 ranks"),
+                                           ([1, 1, 2], "need at least as many nodes")])
+def test_bad_rank_grid_is_a_value_error(grid, message, tmp_path):
+    out = str(tmp_path / "err")
+    run("errors.py", 2, out, "grid", json.dumps(grid))
+    for r in range(2):
+        with open(f"{out}_{r}.json") as f:
+            assert message in json.load(f)["error"]
