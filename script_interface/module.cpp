@@ -8,6 +8,9 @@
 #include "utils/errors.hpp"
 
 #include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <string>
 
 namespace py = pybind11;
 
@@ -33,6 +36,12 @@ PYBIND11_MODULE(_cellflow, m) {
   m.def("mpi_size", [] { return Communicator::world().size(); });
   m.def(
       "mpi_abort", [](int code) { Communicator::world().abort(code); }, py::arg("code"));
+  m.def(
+      "mpi_broadcast",
+      [](std::string const &value, int root) {
+        return Communicator::world().broadcast(value, root);
+      },
+      py::arg("value"), py::arg("root"));
   cellflow::bindings::bind_shapes(m);
   cellflow::bindings::bind_lb(m);
   cellflow::bindings::bind_system(m);

@@ -86,8 +86,9 @@ LBFluid::LBFluid(LBParameters const &params, Vector3d const &box_l, Vector3i con
     m_shift[i] = m_block.shift(c[i][0], c[i][1], c[i][2]);
   // each direction array starts on a cache line
   std::ptrdiff_t const stride = (m_block.size + 7) / 8 * 8;
-  require(stride < std::numeric_limits<std::int32_t>::max(), "LBFluid", "box_l",
-          "at most 2^31 lattice nodes per block (coupling stencils use 32-bit indices)", stride);
+  require(m_shape.cast<double>().prod() < std::numeric_limits<std::int32_t>::max(), "LBFluid",
+          "box_l", "at most 2^31 lattice nodes (coupling stencils use 32-bit indices)",
+          m_shape.cast<double>().prod());
   m_block.size = stride;
   m_pop.assign(static_cast<std::size_t>(Q * stride), 0.);
   m_mask.assign(static_cast<std::size_t>(stride), 0.); // ghosts count as solid in the kernel
@@ -152,7 +153,7 @@ void LBFluid::require_one_rank(char const *what) const {
     throw std::invalid_argument(
         std::string("LBFluid: ") + what + " runs on one rank only for now (this run has " +
         std::to_string(ranks) +
-        "): the fluid is decomposed, the particle coupling and the fluid's I/O are not yet");
+        "): LB checkpoints and the fluid's VTK output are not decomposed yet");
 }
 
 Vector3d LBFluid::node_position(Vector3i const &node) const {
@@ -599,6 +600,7 @@ void LBFluid::rebuild_boundaries() {
   // stencils at a block edge need the nodes beyond it
   Vector3i const &shape = m_shape;
   m_global_boundary.assign(static_cast<std::size_t>(shape.prod()), -1);
+  m_global_fluid.assign(m_global_boundary.size(), 1.f);
   if (!m_boundaries.empty())
     for (int z = 0; z < shape[2]; ++z)
       for (int y = 0; y < shape[1]; ++y)
@@ -606,9 +608,10 @@ void LBFluid::rebuild_boundaries() {
           Vector3d const pos = node_position({x, y, z});
           for (std::size_t b = 0; b < m_boundaries.size(); ++b)
             if (m_boundaries[b].shape->is_inside(pos)) {
-              m_global_boundary[x + static_cast<std::size_t>(shape[0]) *
-                                        (y + static_cast<std::size_t>(shape[1]) * z)] =
-                  static_cast<std::int16_t>(b);
+              std::size_t const at = x + static_cast<std::size_t>(shape[0]) *
+                                             (y + static_cast<std::size_t>(shape[1]) * z);
+              m_global_boundary[at] = static_cast<std::int16_t>(b);
+              m_global_fluid[at] = 0.f;
               break;
             }
         }
@@ -810,11 +813,13 @@ void LBFluid::build_stencils(std::vector<Vector3d> const &pos) {
   // The 8 nodes around each position (node i has its centre at (i + 1/2) agrid)
   // and their trilinear weights, renormalised over the fluid nodes; written
   // without branches, so that the loop vectorises.
+  // Indices are those of the whole lattice (x fastest), so that every rank
+  // numbers the same nodes alike; each answers for the nodes it owns.
   double const inv_agrid = 1. / m_params.agrid;
-  int const nx = m_block.n[0], ny = m_block.n[1], nz = m_block.n[2];
-  auto const sy = static_cast<std::int32_t>(m_block.stride_y);
-  auto const sz = static_cast<std::int32_t>(m_block.stride_z);
-  double const *mask = m_mask.data();
+  int const nx = m_shape[0], ny = m_shape[1], nz = m_shape[2];
+  auto const sy = static_cast<std::int32_t>(nx);
+  auto const sz = static_cast<std::int32_t>(nx) * ny;
+  float const *mask = m_global_fluid.data();
   std::int32_t *index = m_new_index.data();
   double *weight = st.weight.data();
   double *total_out = m_stencil_total.data();
@@ -823,16 +828,16 @@ void LBFluid::build_stencils(std::vector<Vector3d> const &pos) {
     double const s0 = xs[3 * p] * inv_agrid - 0.5, s1 = xs[3 * p + 1] * inv_agrid - 0.5,
                  s2 = xs[3 * p + 2] * inv_agrid - 0.5;
     double const f0 = std::floor(s0), f1 = std::floor(s1), f2 = std::floor(s2);
-    // periodic image of the lower node (the ghost layer shifts indices by 1)
+    // periodic image of the lower node
     int b0 = static_cast<int>(f0 - nx * std::floor(f0 / nx));
     int b1 = static_cast<int>(f1 - ny * std::floor(f1 / ny));
     int b2 = static_cast<int>(f2 - nz * std::floor(f2 / nz));
     // rounding of far images
     b0 = b0 < 0 || b0 >= nx ? 0 : b0, b1 = b1 < 0 || b1 >= ny ? 0 : b1;
     b2 = b2 < 0 || b2 >= nz ? 0 : b2;
-    std::int32_t const x[2] = {b0 + 1, b0 + 1 == nx ? 1 : b0 + 2};
-    std::int32_t const y[2] = {sy * (b1 + 1), sy * (b1 + 1 == ny ? 1 : b1 + 2)};
-    std::int32_t const z[2] = {sz * (b2 + 1), sz * (b2 + 1 == nz ? 1 : b2 + 2)};
+    std::int32_t const x[2] = {b0, b0 + 1 == nx ? 0 : b0 + 1};
+    std::int32_t const y[2] = {sy * b1, sy * (b1 + 1 == ny ? 0 : b1 + 1)};
+    std::int32_t const z[2] = {sz * b2, sz * (b2 + 1 == nz ? 0 : b2 + 1)};
     double const wx[2] = {1. - (s0 - f0), s0 - f0}, wy[2] = {1. - (s1 - f1), s1 - f1},
                  wz[2] = {1. - (s2 - f2), s2 - f2};
     double total = 0.;
@@ -878,9 +883,9 @@ void LBFluid::number_stencil_nodes() {
   Stencils &st = m_stencils;
   auto const entries = static_cast<std::ptrdiff_t>(st.index.size());
   std::int32_t const *index = st.index.data();
-  double const *mask = m_mask.data();
+  float const *mask = m_global_fluid.data();
   if (m_node_slot.empty()) // allocated by the first coupled particle
-    m_node_slot.assign(static_cast<std::size_t>(m_block.size), -1);
+    m_node_slot.assign(m_global_fluid.size(), -1);
   int *node_slot = m_node_slot.data();
   // The work is cut into `parts` contiguous, ordered pieces (of the marked
   // lattice range, or of the entries); each parallel loop below runs over the
@@ -932,7 +937,7 @@ void LBFluid::number_stencil_nodes() {
   for (int t = 0; t < parts; ++t) {
     int *count_of = offsets.data() + static_cast<std::ptrdiff_t>(t) * slots;
     for (std::ptrdiff_t e = share(0, entries, t); e < share(0, entries, t + 1); ++e) {
-      st.slot[e] = mask[index[e]] != 0. ? node_slot[index[e]] : slots;
+      st.slot[e] = mask[index[e]] != 0.f ? node_slot[index[e]] : slots;
       if (st.slot[e] < slots)
         ++count_of[st.slot[e]];
     }
@@ -959,12 +964,18 @@ void LBFluid::number_stencil_nodes() {
         st.entries[fill[st.slot[e]]++] = static_cast<int>(e);
   }
   parallel_for(slots, [&](int sl) { node_slot[st.node[sl]] = -1; });
+  // where each node is in this rank's block, if it is there
+  st.local.resize(static_cast<std::size_t>(slots));
+  parallel_for(slots, [&](int sl) {
+    std::int32_t const g = st.node[sl];
+    Vector3i const node(g % m_shape[0], g / m_shape[0] % m_shape[1], g / (m_shape[0] * m_shape[1]));
+    st.local[sl] = owns(node) ? static_cast<std::int32_t>(local_index(node)) : -1;
+  });
 }
 
 void LBFluid::interpolate_velocities(std::vector<Vector3d> const &pos, bool half_force,
                                      std::vector<Vector3d> &u,
                                      std::vector<double> *self_coefficient) {
-  require_one_rank("the particle coupling");
   build_stencils(pos);
   Stencils const &st = m_stencils;
   int const slots = static_cast<int>(st.node.size());
@@ -978,14 +989,24 @@ void LBFluid::interpolate_velocities(std::vector<Vector3d> const &pos, bool half
   // prefetcher: fetch the 19 populations of a node a few nodes ahead.
   constexpr int ahead = 8;
   parallel_for(slots, [&](int s) {
-    if (s + ahead < slots)
+    if (s + ahead < slots && st.local[s + ahead] >= 0)
       for (int i = 0; i < Q; ++i)
-        __builtin_prefetch(m_pop.data() + slot(i, st.node[s + ahead]));
-    auto const [rho, j] = moments(st.node[s]);
+        __builtin_prefetch(m_pop.data() + slot(i, st.local[s + ahead]));
+    if (st.local[s] < 0) { // another rank's node: it sends the values
+      m_slot_inv_rho[s] = 0.;
+      m_slot_u[s].setZero();
+      return;
+    }
+    auto const [rho, j] = moments(st.local[s]);
     double const inv_rho = 1. / rho;
     m_slot_inv_rho[s] = inv_rho;
     m_slot_u[s] = (j + half_ext) * (inv_rho / to_lu);
   });
+  // every node's values from its owner (the others add zeros: exact), so
+  // that every rank interpolates alike, and as one rank does
+  auto const &comm = communication::Communicator::world();
+  comm.sum(m_slot_inv_rho.data(), static_cast<std::size_t>(slots));
+  comm.sum(m_slot_u.data()->data(), 3 * static_cast<std::size_t>(slots));
   int const n = static_cast<int>(pos.size());
   u.resize(pos.size());
   if (self_coefficient)
@@ -1005,7 +1026,6 @@ void LBFluid::interpolate_velocities(std::vector<Vector3d> const &pos, bool half
 }
 
 void LBFluid::spread_forces(std::vector<Vector3d> const &pos, std::vector<Vector3d> const &forces) {
-  require_one_rank("the particle coupling");
   require(forces.size() == pos.size(), "LBFluid.spread_forces", "forces", "one per position",
           forces.size());
   if (pos.empty())
@@ -1030,8 +1050,8 @@ void LBFluid::spread_forces(std::vector<Vector3d> const &pos, std::vector<Vector
     double *const force = m_force.data();
     for (int p = 0; p < n; ++p)
       for (int e = 8 * p; e < 8 * p + 8; ++e)
-        if (st.slot[e] < slots) { // not a boundary node
-          std::ptrdiff_t const idx = st.index[e];
+        if (st.slot[e] < slots && st.local[st.slot[e]] >= 0) { // a fluid node of this rank
+          std::ptrdiff_t const idx = st.local[st.slot[e]];
           double const w = st.weight[e];
           double const *f = m_particle_f_lu[p].data();
           // the same expressions as in the parallel loop below (the same
@@ -1044,7 +1064,9 @@ void LBFluid::spread_forces(std::vector<Vector3d> const &pos, std::vector<Vector
     return;
   }
   parallel_for(slots, [&](int s) {
-    std::ptrdiff_t const idx = st.node[s];
+    std::ptrdiff_t const idx = st.local[s];
+    if (idx < 0) // another rank's node
+      return;
     double x = m_force[idx], y = m_force[stride + idx], z = m_force[2 * stride + idx];
     for (int e = st.first[s]; e < st.first[s + 1]; ++e) {
       int const entry = st.entries[e];

@@ -28,7 +28,9 @@
 /// (which node is solid) is known on every rank. Node getters answer for the
 /// nodes this rank owns (owns()); totals and wall forces are summed over the
 /// ranks. Every function that changes the state or reads totals is collective.
-/// The particle coupling works on one rank only, for now.
+/// The particle coupling assumes every rank holds all particles (replicated):
+/// each rank computes the moments of the stencil nodes it owns, the values
+/// are summed over the ranks, and each rank spreads forces onto its own nodes.
 #pragma once
 
 #include "lb/D3Q19.hpp"
@@ -208,11 +210,12 @@ private:
   bool is_fluid(std::ptrdiff_t idx) const { return m_mask[idx] != 0.; }
 
   /// The coupling stencils of one set of positions: particle p touches lattice
-  /// node index[8p + k] with weight[8p + k] (renormalised over the fluid nodes,
-  /// 0 for a boundary node). The fluid nodes touched are numbered by slot, in
-  /// lattice order: slot[8p + k] (node.size() for a boundary node), node[s] its
-  /// lattice index, and the stencil entries of slot s are
-  /// entries[first[s] .. first[s + 1]), in particle order.
+  /// node index[8p + k] (in the whole lattice, x fastest) with weight[8p + k]
+  /// (renormalised over the fluid nodes, 0 for a boundary node). The fluid
+  /// nodes touched are numbered by slot, in lattice order: slot[8p + k]
+  /// (node.size() for a boundary node), node[s] its lattice index, local[s]
+  /// its padded index on this rank (-1: another rank's), and the stencil
+  /// entries of slot s are entries[first[s] .. first[s + 1]), in particle order.
   struct Stencils {
     std::vector<Vector3d> pos; ///< the positions they were built for
     bool valid = false;        ///< index and weight are those of pos
@@ -220,7 +223,7 @@ private:
     std::vector<std::int32_t> index;
     std::vector<double> weight;
     std::vector<int> slot;
-    std::vector<std::int32_t> node;
+    std::vector<std::int32_t> node, local;
     std::vector<int> first, entries;
   };
   /// Builds m_stencils for @p pos. @throws SimulationError as interpolate_velocities().
@@ -265,14 +268,16 @@ private:
   std::vector<std::int16_t> m_boundary; ///< owning boundary per node, -1 for fluid
   /// owning boundary of every node of the whole lattice (x fastest), -1 for fluid
   std::vector<std::int16_t> m_global_boundary;
+  std::vector<float> m_global_fluid;            ///< the same as a factor: 1 fluid, 0 solid
   std::vector<double> m_halo_send, m_halo_recv; ///< transfer_layer() buffers
   std::vector<LBBoundary> m_boundaries;
   std::vector<Link> m_links;
   std::vector<double> m_link_sums; ///< per boundary and direction, reused every step
   Stencils m_stencils;
-  std::vector<int> m_node_slot;    ///< per padded node, its slot while stencils are built (lazily)
-  std::vector<int> m_part_offsets; ///< per thread, its first slot while stencils are built
-  std::vector<int> m_slot_offsets; ///< per thread and slot, its count, then fill position
+  std::vector<int>
+      m_node_slot; ///< per node of the lattice, its slot while stencils are built (lazily)
+  std::vector<int> m_part_offsets;       ///< per thread, its first slot while stencils are built
+  std::vector<int> m_slot_offsets;       ///< per thread and slot, its count, then fill position
   std::vector<std::int32_t> m_new_index; ///< stencil nodes being built, compared with the last
   std::vector<double> m_stencil_total;   ///< per particle: fluid weight before renormalising
   std::vector<double> m_slot_inv_rho;    ///< per slot: 1/density (lattice units)

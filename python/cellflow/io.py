@@ -21,7 +21,7 @@ import os
 
 import numpy as np
 
-from . import _cellflow
+from . import _cellflow, mpi
 from ._hdf5 import chunk_problem, stored_rows
 from ._params import ParameterError, integer
 
@@ -51,14 +51,16 @@ class H5mdTrajectory:
         self.every = integer("H5mdTrajectory", "every", every, minimum=1)
         self.path = os.fspath(path)
         self._system = system
-        self._core = _cellflow.H5mdWriter(self.path, system._core, mode == "a", mode == "w")
+        # rank 0 writes (see cellflow.mpi); None on the others
+        self._core = mpi.on_root(_cellflow.H5mdWriter, self.path, system._core, mode == "a",
+                                 mode == "w")
         self.write()  # appending drops frames from the current step on, then writes it
         system._outputs.append(self)
 
     @property
     def frames(self):
         """Number of frames in the file."""
-        return self._core.frames
+        return mpi.broadcast_int(self._core.frames if mpi.is_root else 0)
 
     def write(self):
         """Append the current state as one frame."""
@@ -66,6 +68,9 @@ class H5mdTrajectory:
         self._write()
 
     def _write(self):
+        mpi.on_root(self._write_frame)
+
+    def _write_frame(self):
         try:
             self._core.write(self._system._core)
         except RuntimeError as e:  # HDF5 could not write: a full disk, a quota
@@ -74,7 +79,7 @@ class H5mdTrajectory:
 
     def close(self):
         """Close the file; the writer no longer writes during runs."""
-        self._core.close()
+        mpi.on_root(lambda: self._core.close())
         if self in self._system._outputs:
             self._system._outputs.remove(self)
 
@@ -170,29 +175,37 @@ class CellObservables:
             raise ParameterError(f"CellObservables: 'mode' must be 'x', 'w' or 'a' (got {mode!r})")
         self.every = integer("CellObservables", "every", every, minimum=1)
         self.path = os.fspath(path)
-        folder = os.path.dirname(os.path.abspath(self.path))
-        if not os.path.isdir(folder):
-            raise ParameterError(f"CellObservables: the folder {folder} of {self.path} does not "
-                                 "exist")
-        if mode == "x" and os.path.exists(self.path):
-            raise ParameterError(f"CellObservables: {self.path} exists already (use mode='w' "
-                                 "or 'a')")
-        try:
-            self._file = h5py.File(self.path, {"x": "w", "w": "w", "a": "a"}[mode])
-        except OSError as e:
-            raise ParameterError(f"CellObservables: cannot open {self.path}: {e}") from None
         axes = (integer("CellObservables", "flow_axis", flow_axis, minimum=0, maximum=2),
                 integer("CellObservables", "gradient_axis", gradient_axis, minimum=0, maximum=2))
         if axes[0] == axes[1]:
             raise ParameterError("CellObservables: 'flow_axis' and 'gradient_axis' must differ")
         self._system = system
         self._axes = axes
-        steps = self._file.get("cells/0/step")
-        if steps is None or len(steps) == 0 or steps[-1] < system._core.steps:
-            self._write()
+
+        def open_file():
+            folder = os.path.dirname(os.path.abspath(self.path))
+            if not os.path.isdir(folder):
+                raise ParameterError(f"CellObservables: the folder {folder} of {self.path} "
+                                     "does not exist")
+            if mode == "x" and os.path.exists(self.path):
+                raise ParameterError(f"CellObservables: {self.path} exists already (use "
+                                     "mode='w' or 'a')")
+            try:
+                return h5py.File(self.path, {"x": "w", "w": "w", "a": "a"}[mode])
+            except OSError as e:
+                raise ParameterError(f"CellObservables: cannot open {self.path}: {e}") from None
+
+        self._file = mpi.on_root(open_file)  # rank 0 writes (see cellflow.mpi)
+        if mpi.is_root:
+            steps = self._file.get("cells/0/step")
+            written = steps is not None and len(steps) > 0 and steps[-1] >= system._core.steps
+        self._write(skip=mpi.is_root and written)
         system._outputs.append(self)  # only once it has written successfully
 
-    def _write(self):
+    def _write(self, skip=False):
+        mpi.on_root(lambda: None if skip else self._write_frame())
+
+    def _write_frame(self):
         for cell in self._system.cells:
             g = self._file.require_group(f"cells/{cell.cell_id}")
             values = {"step": self._system._core.steps, "time": self._system.time,
@@ -212,7 +225,7 @@ class CellObservables:
 
     def close(self):
         """Close the file; the writer no longer writes during runs."""
-        self._file.close()
+        mpi.on_root(lambda: self._file.close())
         if self in self._system._outputs:
             self._system._outputs.remove(self)
 
@@ -221,14 +234,20 @@ def write_lb_snapshot(fluid, path, name=None):
     """Append the fluid's velocity (nx, ny, nz, 3) and density (nx, ny, nz)
     fields as group ``name`` (default ``step_<n>``) of the HDF5 file ``path``
     (created if needed); ``lbf.write_vtk`` writes the same for ParaView."""
-    import h5py
     core = fluid._require_core()
     name = name or f"step_{core.steps}"
     data = fluid[:, :, :]
+    # collective: every rank gets the fields, rank 0 writes
+    fields = {"velocity": data.velocity, "density": data.density}
+    mpi.on_root(_write_snapshot, fluid, fields, path, name)
+
+
+def _write_snapshot(fluid, fields, path, name):
+    import h5py
     with h5py.File(os.fspath(path), "a") as f:
         if name in f:
             raise ParameterError(f"write_lb_snapshot: {path} has a snapshot {name!r} already")
         g = f.create_group(name)
-        g["velocity"] = data.velocity
-        g["density"] = data.density
+        for key, value in fields.items():
+            g[key] = value
         g.attrs["agrid"] = fluid.agrid

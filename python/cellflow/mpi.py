@@ -12,21 +12,29 @@ each is a rank. Every rank runs the whole script with the same arguments:
   them, with the same values;
 - standard output is printed by rank 0 only (the others write to
   ``os.devnull``); standard error stays open on every rank;
+- CellFlow's writers (H5MD trajectories, cell observables, LB snapshots,
+  membrane VTK files) write on rank 0 only, and an error there (a file that
+  exists, a full disk) is raised on every rank. A script's own files should
+  be written on rank 0 too: ``if cellflow.mpi.is_root: ...``;
 - an exception that no rank catches ends the whole run (``MPI_Abort``) after
   printing its traceback with the rank that raised it, so that a failure on
   one rank never leaves the others waiting;
 - a run started without ``mpiexec`` is one rank and never starts MPI.
 
-Not decomposed yet: the particle coupling to the fluid, LB checkpoints and
-the fluid's VTK/HDF5 output run on one rank only and refuse with a
-``ValueError`` on more. Particles without a fluid run on every rank alike.
+Every rank holds all particles and computes their forces alike (the
+particles are not decomposed yet); the coupling to the fluid takes each
+stencil node's velocity from the rank that owns it, so a coupled run gives
+the one-rank trajectory bit for bit. LB checkpoints and ``LBFluid.write_vtk``
+run on one rank only, for now, and refuse with a ``ValueError`` on more.
 """
 
+import builtins
 import os
 import sys
 import traceback
 
 from . import _cellflow
+from ._params import ParameterError
 
 #: this process's rank, 0 .. size - 1
 rank = _cellflow.mpi_rank()
@@ -42,6 +50,36 @@ def _abort_on_uncaught(kind, value, tb):
     sys.__stderr__.write("".join(traceback.format_exception(kind, value, tb)))
     sys.__stderr__.flush()
     _cellflow.mpi_abort(1)
+
+
+def on_root(fn, *args, **kwargs):
+    """``fn(*args, **kwargs)`` on rank 0 only (files are written once); its
+    result there, None on the other ranks. An exception on rank 0 is raised
+    on every rank (the same type for CellFlow's and Python's built-in
+    exceptions, RuntimeError otherwise). Collective: every rank calls it."""
+    if size == 1:
+        return fn(*args, **kwargs)
+    result, error, failure = None, "", None
+    if is_root:
+        try:
+            result = fn(*args, **kwargs)
+        except Exception as e:  # noqa: BLE001 -- reported on every rank below
+            failure, error = e, f"{type(e).__name__}\0{e}"
+    error = _cellflow.mpi_broadcast(error, 0)
+    if failure is not None:
+        raise failure
+    if error:
+        name, message = error.split("\0", 1)
+        kind = ParameterError if name == "ParameterError" else getattr(builtins, name, None)
+        if not (isinstance(kind, type) and issubclass(kind, Exception)):
+            kind = RuntimeError
+        raise kind(f"{message} [raised on rank 0]")
+    return result
+
+
+def broadcast_int(value):
+    """Rank 0's integer on every rank (collective)."""
+    return int(_cellflow.mpi_broadcast(str(value) if is_root else "", 0)) if size > 1 else value
 
 
 if size > 1:

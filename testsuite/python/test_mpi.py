@@ -81,12 +81,49 @@ def test_error_on_one_rank_is_raised_on_all(tmp_path):
     assert node and int(node.group(1)) >= 4 and "found by rank 1 of 2" in messages[0]
 
 
-def test_coupling_is_refused_on_two_ranks(tmp_path):
-    out = str(tmp_path / "err")
-    run("errors.py", 2, out, "coupling")
+@pytest.fixture(scope="module")
+def serial_cell(tmp_path_factory):
+    out = str(tmp_path_factory.mktemp("serial") / "cell")
+    run("cell.py", 1, out, "[1, 1, 1]")
+    return dict(np.load(out + "_0.npz"))
+
+
+@pytest.mark.parametrize("grid", [[2, 1, 1], [1, 1, 2]], ids=["x", "z"])
+def test_coupled_cell_across_ranks_is_bit_identical(serial_cell, grid, tmp_path):
+    # A 42-node cell carried by the flow across the rank boundary about six
+    # times along x (or eight along z) in 1000 steps. Every rank holds the
+    # particles; each stencil node's velocity comes from the rank that owns
+    # it (the others add zeros, which is exact), each rank spreads onto its
+    # own nodes: positions, velocities, forces and the fluid agree bit for bit.
+    out = str(tmp_path / "cell")
+    run("cell.py", 2, out, json.dumps(grid))
+    start = np.array([7.0, 4.2, 3.9])
+    assert (np.abs(serial_cell["origin"] - start) > [40, -1, 25]).all()  # the cell travelled
+    for r in range(2):
+        rank = dict(np.load(f"{out}_{r}.npz"))
+        for key in ("pos", "v", "f", "velocity", "volume"):
+            assert np.array_equal(rank[key], serial_cell[key]), key
+        # fluid + particle momentum P + F dt/2 is conserved on 2 ranks as on
+        # one: round-off of 1000 steps of sums over 1024 nodes, measured
+        # 2.3e-11 (1 rank) and 3.6e-11 (2 ranks) of |P| = 598; a lost
+        # stencil contribution would change it by ~1e-3
+        momentum = rank["momentum"]
+        scale = np.linalg.norm(momentum[0])
+        assert np.abs(momentum - momentum[0]).max() < 1e-12 * scale
+
+
+def test_rank_zero_writes_and_its_errors_reach_every_rank(tmp_path):
+    from cellflow.io import read_trajectory
+    out, path = str(tmp_path / "err"), str(tmp_path / "run.h5")
+    run("errors.py", 2, out, "writers", path)
+    results = []
     for r in range(2):
         with open(f"{out}_{r}.json") as f:
-            assert "one rank only" in json.load(f)["error"]
+            results.append(json.load(f))
+    assert [r["frames"] for r in results] == [4, 4]  # steps 0, 10, 20, 30
+    assert all("exists" in r["error"] for r in results)
+    assert results[1]["error"].endswith("[raised on rank 0]")
+    assert len(read_trajectory(path)["step"]) == 4  # one writer: an intact file
 
 
 def test_uncaught_exception_ends_every_rank(tmp_path):

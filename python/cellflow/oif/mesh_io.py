@@ -116,7 +116,13 @@ def _describe(problems, source):
 
 def write_vtk_polydata(path, points, triangles, point_data=None):
     """Legacy ASCII VTK polydata (ParaView opens it) with optional point data:
-    ``point_data`` maps names to (n,) scalars or (n, 3) vectors."""
+    ``point_data`` maps names to (n,) scalars or (n, 3) vectors. Under MPI,
+    rank 0 writes (collective, see :mod:`cellflow.mpi`)."""
+    from .. import mpi
+    mpi.on_root(_write_vtk_polydata, path, points, triangles, point_data)
+
+
+def _write_vtk_polydata(path, points, triangles, point_data):
     points = np.asarray(points, dtype=float)
     triangles = np.asarray(triangles, dtype=int)
     out = ["# vtk DataFile Version 3.0", "CellFlow membrane", "ASCII", "DATASET POLYDATA",

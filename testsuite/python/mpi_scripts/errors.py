@@ -25,11 +25,18 @@ if case == "unstable":
         system.integrator.run(1)
     except cellflow.SimulationError as e:
         result["error"] = str(e)
-elif case == "coupling":
-    system.part.add(pos=[1.0, 1.0, 1.0])
+elif case == "writers":
+    # rank 0 writes the trajectory; a second writer in mode "x" finds the
+    # file there, and both ranks raise that
+    path = sys.argv[3]
+    system.part.add(pos=[[1.0, 1.0, 0.5], [5.0, 2.0, 0.5]], v=[[0.01, 0, 0], [0, 0.02, 0]])
+    system.thermostat.set_lb(LB_fluid=lbf, gamma=1.0)
+    trajectory = cellflow.io.H5mdTrajectory(system, path, every=10)
+    system.integrator.run(30)
+    result["frames"] = trajectory.frames
+    trajectory.close()
     try:
-        system.thermostat.set_lb(LB_fluid=lbf, gamma=1.0)
-        system.integrator.run(1)
+        cellflow.io.H5mdTrajectory(system, path)
     except ValueError as e:
         result["error"] = str(e)
 elif case == "uncaught":

@@ -1,0 +1,86 @@
+#!/usr/bin/env python3
+"""LB strong scaling over MPI ranks (Debian's Open MPI) on this machine.
+
+Prints MLUPS of a periodic D3Q19 box with a body force for 128^3 and
+256 x 128 x 128 nodes on 1 rank (without mpiexec) and on 2 ranks (mpiexec,
+one OpenMP thread each), with the speedup; and, as the reference measured in
+the same run, 1 rank on 2 OpenMP threads, which shares the same two cores
+without messages. ESPResSo 4.2 runs 64^3 at 7.6 MLUPS on one rank and 13.2 on
+two here (the brief's yardstick).
+
+Usage (after the build):  ./build/cellflow maintainer/benchmarks/mpi.py [--quick]
+"""
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+
+def measure(config):
+    import time
+    import cellflow
+    nx, ny, nz = config["shape"]
+    system = cellflow.System(box_l=[nx, ny, nz], time_step=1.0)
+    lbf = cellflow.lb.LBFluid(agrid=1.0, tau=1.0, density=1.0, kinematic_viscosity=1 / 6,
+                              ext_force_density=[1e-6, 0, 0],
+                              node_grid=config.get("grid", [0, 0, 0]))
+    system.lb = lbf
+    system.integrator.run(3)  # warm up (page faults, caches)
+    nodes = nx * ny * nz
+    steps = max(5, int(config["updates"] / nodes))
+    best = float("inf")
+    for _ in range(config["repeats"]):
+        lbf._core.total_mass()  # a collective: the ranks start together
+        start = time.perf_counter()
+        system.integrator.run(steps)
+        lbf._core.total_mass()  # and the slowest one sets the time
+        best = min(best, time.perf_counter() - start)
+    return {"mlups": nodes * steps / best / 1e6, "grid": [int(g) for g in lbf._core.rank_grid]}
+
+
+def run(config, ranks, threads):
+    env = dict(os.environ, OMP_NUM_THREADS=str(threads))
+    command = [sys.executable, __file__, "--worker", json.dumps(config)]
+    if ranks > 1:
+        launcher = ["mpiexec", "-n", str(ranks), "--oversubscribe", "--bind-to", "core"]
+        if os.geteuid() == 0:
+            launcher.append("--allow-run-as-root")
+        command = launcher + command
+    out = subprocess.run(command, env=env, check=True, capture_output=True, text=True)
+    return json.loads(out.stdout)  # rank 0's: the others print to os.devnull
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="fewer updates (noisier)")
+    parser.add_argument("--worker", help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.worker:
+        result = measure(json.loads(args.worker))
+        import cellflow
+        if cellflow.mpi.is_root:
+            print(json.dumps(result))
+        return
+    if shutil.which("mpiexec") is None:
+        sys.exit("mpiexec not found: install openmpi-bin (maintainer/setup.sh does)")
+    updates = 5e7 if args.quick else 2e8
+    repeats = 3 if args.quick else 5
+    print(f"{'box':>14} {'1 rank':>8} {'2 ranks':>8} {'speedup':>7} {'grid':>9}"
+          f" {'1 rank, 2 threads':>17}   (MLUPS)")
+    for shape in ([128, 128, 128], [256, 128, 128]):
+        config = {"shape": shape, "updates": updates, "repeats": repeats}
+        one = run(config, 1, 1)
+        two = run(config, 2, 1)
+        threads = run(config, 1, 2)
+        box = "x".join(map(str, shape))
+        grid = "x".join(map(str, two["grid"]))
+        print(f"{box:>14} {one['mlups']:>8.1f} {two['mlups']:>8.1f}"
+              f" {two['mlups'] / one['mlups']:>7.2f} {grid:>9} {threads['mlups']:>17.1f}",
+              flush=True)
+
+
+if __name__ == "__main__":
+    main()
