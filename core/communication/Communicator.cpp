@@ -107,8 +107,9 @@ Vector3i rank_grid(int ranks, Vector3i const &fixed) {
     throw std::invalid_argument("rank grid: 'node_grid' " + std::to_string(fixed[0]) + " x " +
                                 std::to_string(fixed[1]) + " x " + std::to_string(fixed[2]) +
                                 " does not fit " + std::to_string(ranks) + " ranks");
-  // MPI_Dims_create without MPI (it may not be initialised): the free axes
-  // share the remaining factor, the largest prime factors first
+  // As MPI_Dims_create (without MPI, which may not be initialised), but the
+  // larger factors go to z first: a z layer is contiguous in memory, so the
+  // halo messages of a split along z are plane copies, those along x strided
   Vector3i dims = fixed;
   int rest = ranks / given;
   std::vector<int> factors;
@@ -117,7 +118,7 @@ Vector3i rank_grid(int ranks, Vector3i const &fixed) {
       factors.push_back(p);
   for (auto it = factors.rbegin(); it != factors.rend(); ++it) {
     int best = -1;
-    for (int a = 0; a < 3; ++a)
+    for (int a = 2; a >= 0; --a)
       if (fixed[a] == 0 && (best < 0 || std::max(dims[a], 1) < std::max(dims[best], 1)))
         best = a;
     dims[best] = std::max(dims[best], 1) * *it;

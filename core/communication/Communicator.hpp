@@ -43,7 +43,7 @@ private:
 
 /// A grid of ranks over the three axes for @p ranks ranks: the axes given
 /// (non-zero) in @p fixed are kept, the others chosen as MPI_Dims_create does
-/// (as equal as possible, larger first).
+/// (as equal as possible), the larger factors along z first.
 /// @throws std::invalid_argument if the fixed axes do not divide @p ranks.
 Vector3i rank_grid(int ranks, Vector3i const &fixed);
 

@@ -2,10 +2,13 @@
 """LB strong scaling over MPI ranks (Debian's Open MPI) on this machine.
 
 Prints MLUPS of a periodic D3Q19 box with a body force for 128^3 and
-256 x 128 x 128 nodes on 1 rank (without mpiexec) and on 2 ranks (mpiexec,
-one OpenMP thread each), with the speedup; and, as the reference measured in
-the same run, 1 rank on 2 OpenMP threads, which shares the same two cores
-without messages. ESPResSo 4.2 runs 64^3 at 7.6 MLUPS on one rank and 13.2 on
+256 x 128 x 128 nodes, and of the paper's reference sphere (393 nodes,
+r = 4 um, xi 1.82, driven by a force) coupled in a periodic 96^3 box, on
+1 rank (without mpiexec) and on 2 ranks (mpiexec, one OpenMP thread each),
+with the speedup; and, as the reference measured in the same run, 1 rank on
+2 OpenMP threads, which shares the same two cores without messages. The
+particles are on every rank (not decomposed yet), so a run with many cells
+does not gain from ranks; the sphere's 393 nodes cost little beside 96^3. ESPResSo 4.2 runs 64^3 at 7.6 MLUPS on one rank and 13.2 on
 two here (the brief's yardstick).
 
 Usage (after the build):  ./build/cellflow maintainer/benchmarks/mpi.py [--quick]
@@ -23,11 +26,22 @@ def measure(config):
     import time
     import cellflow
     nx, ny, nz = config["shape"]
-    system = cellflow.System(box_l=[nx, ny, nz], time_step=1.0)
-    lbf = cellflow.lb.LBFluid(agrid=1.0, tau=1.0, density=1.0, kinematic_viscosity=1 / 6,
-                              ext_force_density=[1e-6, 0, 0],
-                              node_grid=config.get("grid", [0, 0, 0]))
-    system.lb = lbf
+    if config["kind"] == "sphere":  # as cells.py's reference sphere, in a larger box
+        from cellflow.oif import OifCell, OifCellType, meshes
+        system = cellflow.System(box_l=[nx, ny, nz], time_step=0.1)
+        lbf = cellflow.lb.LBFluid(agrid=1.0, tau=0.1, density=1.025, kinematic_viscosity=1.5)
+        system.lb = lbf
+        sphere = OifCellType(system=system, mesh=meshes.sphere(393, 4.0), ks=1.0, kb=0.5,
+                             kal=0.2, kag=5.0, kv=10.0)
+        cell = OifCell(cell_type=sphere, particle_type=0, origin=[nx / 2, ny / 2, nz / 2],
+                       particle_mass=0.25)
+        cell.set_total_force([0.4, 0.0, 0.0])
+        system.thermostat.set_lb(LB_fluid=lbf, gamma=1.82)
+    else:
+        system = cellflow.System(box_l=[nx, ny, nz], time_step=1.0)
+        lbf = cellflow.lb.LBFluid(agrid=1.0, tau=1.0, density=1.0, kinematic_viscosity=1 / 6,
+                                  ext_force_density=[1e-6, 0, 0])
+        system.lb = lbf
     system.integrator.run(3)  # warm up (page faults, caches)
     nodes = nx * ny * nz
     steps = max(5, int(config["updates"] / nodes))
@@ -68,16 +82,17 @@ def main():
         sys.exit("mpiexec not found: install openmpi-bin (maintainer/setup.sh does)")
     updates = 5e7 if args.quick else 2e8
     repeats = 3 if args.quick else 5
-    print(f"{'box':>14} {'1 rank':>8} {'2 ranks':>8} {'speedup':>7} {'grid':>9}"
+    print(f"{'box':>16} {'1 rank':>8} {'2 ranks':>8} {'speedup':>7} {'grid':>9}"
           f" {'1 rank, 2 threads':>17}   (MLUPS)")
-    for shape in ([128, 128, 128], [256, 128, 128]):
-        config = {"shape": shape, "updates": updates, "repeats": repeats}
+    for kind, shape in (("lb", [128, 128, 128]), ("lb", [256, 128, 128]),
+                        ("sphere", [96, 96, 96])):
+        config = {"kind": kind, "shape": shape, "updates": updates, "repeats": repeats}
         one = run(config, 1, 1)
         two = run(config, 2, 1)
         threads = run(config, 1, 2)
-        box = "x".join(map(str, shape))
+        box = ("sphere " if kind == "sphere" else "") + "x".join(map(str, shape))
         grid = "x".join(map(str, two["grid"]))
-        print(f"{box:>14} {one['mlups']:>8.1f} {two['mlups']:>8.1f}"
+        print(f"{box:>16} {one['mlups']:>8.1f} {two['mlups']:>8.1f}"
               f" {two['mlups'] / one['mlups']:>7.2f} {grid:>9} {threads['mlups']:>17.1f}",
               flush=True)
 
