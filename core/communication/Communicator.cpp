@@ -39,8 +39,12 @@ Communicator::Communicator() {
   if (!initialized && !started_by_mpiexec())
     return; // one rank, no MPI
   if (!initialized) {
-    int provided = 0; // OpenMP threads never call MPI
-    MPI_Init_thread(nullptr, nullptr, MPI_THREAD_FUNNELED, &provided);
+    // OpenMP threads never call MPI, but the Python thread that calls the
+    // core need not be the one that started it (the GIL is released in runs)
+    int provided = 0;
+    MPI_Init_thread(nullptr, nullptr, MPI_THREAD_SERIALIZED, &provided);
+    if (provided < MPI_THREAD_SERIALIZED)
+      throw std::runtime_error("MPI: this MPI library does not provide MPI_THREAD_SERIALIZED");
     std::atexit(finalize);
   }
   MPI_Comm_rank(MPI_COMM_WORLD, &m_rank);
@@ -53,8 +57,12 @@ Communicator const &Communicator::world() {
 }
 
 void Communicator::sum(double *data, std::size_t n) const {
-  if (m_size > 1 && n > 0)
-    MPI_Allreduce(MPI_IN_PLACE, data, static_cast<int>(n), MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+  if (m_size == 1)
+    return;
+  constexpr std::size_t most = 1u << 30; // MPI counts are ints
+  for (std::size_t first = 0; first < n; first += most)
+    MPI_Allreduce(MPI_IN_PLACE, data + first, static_cast<int>(std::min(most, n - first)),
+                  MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
 }
 
 bool Communicator::any(bool local) const {

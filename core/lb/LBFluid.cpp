@@ -86,6 +86,8 @@ LBFluid::LBFluid(LBParameters const &params, Vector3d const &box_l, Vector3i con
     m_shift[i] = m_block.shift(c[i][0], c[i][1], c[i][2]);
   // each direction array starts on a cache line
   std::ptrdiff_t const stride = (m_block.size + 7) / 8 * 8;
+  require(stride < std::numeric_limits<std::int32_t>::max(), "LBFluid", "box_l",
+          "at most 2^31 lattice nodes per block (coupling stencils use 32-bit indices)", stride);
   require(m_shape.cast<double>().prod() < std::numeric_limits<std::int32_t>::max(), "LBFluid",
           "box_l", "at most 2^31 lattice nodes (coupling stencils use 32-bit indices)",
           m_shape.cast<double>().prod());
@@ -755,11 +757,18 @@ void LBFluid::set_node_density_velocity(Vector3i const &node, double rho, Vector
           u.norm());
   double const a3 = std::pow(m_params.agrid, 3);
   double const rho_lu = rho * a3;
-  // equilibrium for the half-step velocity: j = rho u - F/2 (the pending
-  // force field is known to the owner only: the particle coupling, which
-  // writes it, runs on one rank)
-  Vector3d const force = owns(node) ? node_force_lu(local_index(node)) : m_ext_force_lu;
-  Vector3d const j = rho_lu * u * m_params.velocity_to_lu() - 0.5 * force;
+  // equilibrium for the half-step velocity: j = rho u - F/2. The pending
+  // force field is the owner's: every rank needs it, since the ranks holding
+  // the upstream neighbours write the node's populations in a reversed state
+  // (the others add zeros: exact)
+  Vector3d field = Vector3d::Zero();
+  if (m_force_active && owns(node)) {
+    std::ptrdiff_t const idx = local_index(node);
+    for (int k = 0; k < 3; ++k)
+      field[k] = m_force[k * m_block.size + idx];
+  }
+  communication::Communicator::world().sum(field.data(), 3);
+  Vector3d const j = rho_lu * u * m_params.velocity_to_lu() - 0.5 * (m_ext_force_lu + field);
   Populations f = equilibrium(rho_lu, j);
   for (auto &v : f)
     v /= a3;

@@ -55,7 +55,13 @@ def atomic_write_texts(files):
     """Write ``{path: text}``: every text goes to a temporary file in the
     target's directory (synced, and locked while it is written) and the files
     are renamed into place only when all are complete. A failure leaves the
-    old files intact."""
+    old files intact. Under MPI, rank 0 writes (collective, see
+    :mod:`cellflow.mpi`)."""
+    from . import mpi
+    mpi.on_root(_write_texts, files)
+
+
+def _write_texts(files):
     temps = []
     try:
         for path, text in files.items():

@@ -23,7 +23,7 @@ import os
 
 import numpy as np
 
-from . import shapes as _shapes
+from . import mpi, shapes as _shapes
 from ._atomic import clean_stale_temps, make_temp, write_all
 from ._hdf5 import chunk_problem
 from ._params import ParameterError
@@ -149,6 +149,10 @@ def save(system, path):
         f.flush()
         image = f.id.get_file_image()
     del arrays
+    mpi.on_root(_write_image, path, image)  # rank 0 writes (see cellflow.mpi)
+
+
+def _write_image(path, image):
     clean_stale_temps(path)  # left by a save that was killed
     fd, tmp = make_temp(path)
     try:

@@ -60,7 +60,7 @@ class H5mdTrajectory:
     @property
     def frames(self):
         """Number of frames in the file."""
-        return mpi.broadcast_int(self._core.frames if mpi.is_root else 0)
+        return mpi.broadcast_int(mpi.on_root(lambda: self._core.frames))
 
     def write(self):
         """Append the current state as one frame."""
@@ -191,15 +191,16 @@ class CellObservables:
                 raise ParameterError(f"CellObservables: {self.path} exists already (use "
                                      "mode='w' or 'a')")
             try:
-                return h5py.File(self.path, {"x": "w", "w": "w", "a": "a"}[mode])
+                file = h5py.File(self.path, {"x": "w", "w": "w", "a": "a"}[mode])
             except OSError as e:
                 raise ParameterError(f"CellObservables: cannot open {self.path}: {e}") from None
-
-        self._file = mpi.on_root(open_file)  # rank 0 writes (see cellflow.mpi)
-        if mpi.is_root:
-            steps = self._file.get("cells/0/step")
+            steps = file.get("cells/0/step")
             written = steps is not None and len(steps) > 0 and steps[-1] >= system._core.steps
-        self._write(skip=mpi.is_root and written)
+            return file, written
+
+        # rank 0 writes (see cellflow.mpi); None on the others
+        self._file, written = mpi.on_root(open_file) or (None, False)
+        self._write(skip=written)
         system._outputs.append(self)  # only once it has written successfully
 
     def _write(self, skip=False):

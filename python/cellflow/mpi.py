@@ -52,28 +52,53 @@ def _abort_on_uncaught(kind, value, tb):
     _cellflow.mpi_abort(1)
 
 
+_inside_root = False  # on rank 0, within on_root(): nested calls run directly
+
+
+def _exception_classes():
+    """The exception classes another rank can be told about, by name."""
+    from .checkpoint import CheckpointError
+    from .io import TrajectoryError
+    known = {c.__name__: c for c in (ParameterError, CheckpointError, TrajectoryError,
+                                     _cellflow.SimulationError, _cellflow.StabilityError)}
+    return known
+
+
+def _exception_class(names):
+    """The first of ``names`` (an exception's class and its bases) known here."""
+    known = _exception_classes()
+    for name in names:
+        kind = known.get(name, getattr(builtins, name, None))
+        if isinstance(kind, type) and issubclass(kind, Exception):
+            return kind
+    return RuntimeError
+
+
 def on_root(fn, *args, **kwargs):
     """``fn(*args, **kwargs)`` on rank 0 only (files are written once); its
     result there, None on the other ranks. An exception on rank 0 is raised
-    on every rank (the same type for CellFlow's and Python's built-in
-    exceptions, RuntimeError otherwise). Collective: every rank calls it."""
-    if size == 1:
+    on every rank, as the same class (or its nearest base among CellFlow's
+    and Python's built-in exceptions). Collective: every rank calls it; a
+    call made within ``fn`` runs directly."""
+    global _inside_root
+    if size == 1 or _inside_root:
         return fn(*args, **kwargs)
     result, error, failure = None, "", None
     if is_root:
+        _inside_root = True
         try:
             result = fn(*args, **kwargs)
         except Exception as e:  # noqa: BLE001 -- reported on every rank below
-            failure, error = e, f"{type(e).__name__}\0{e}"
+            names = ",".join(c.__name__ for c in type(e).__mro__)
+            failure, error = e, f"{names}\0{e}"
+        finally:
+            _inside_root = False
     error = _cellflow.mpi_broadcast(error, 0)
     if failure is not None:
         raise failure
     if error:
-        name, message = error.split("\0", 1)
-        kind = ParameterError if name == "ParameterError" else getattr(builtins, name, None)
-        if not (isinstance(kind, type) and issubclass(kind, Exception)):
-            kind = RuntimeError
-        raise kind(f"{message} [raised on rank 0]")
+        names, message = error.split("\0", 1)
+        raise _exception_class(names.split(","))(f"{message} [raised on rank 0]")
     return result
 
 

@@ -5,7 +5,7 @@ import time
 
 import numpy as np
 
-from . import _cellflow, stability
+from . import _cellflow, mpi, stability
 from ._params import parse, vector3, real, integer
 from .lb import LBFluid
 from .particles import ParticleList
@@ -198,7 +198,7 @@ class Integrator:
                 if core.steps % out.every == 0:
                     out._write()
             now = time.perf_counter()
-            if progress and (now - last > 2.0 or done == steps):
+            if progress and mpi.is_root and (now - last > 2.0 or done == steps):
                 rate = done / (now - start)
                 eta = (steps - done) / rate if rate > 0 else float("inf")
                 print(f"  step {done}/{steps}  {rate:.0f} steps/s  eta {eta:.0f} s",

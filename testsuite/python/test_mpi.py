@@ -46,18 +46,22 @@ def serial(tmp_path_factory):
     return dict(np.load(out + "_0.npz"))
 
 
-@pytest.mark.parametrize("grid", [[2, 1, 1], [1, 2, 1], [1, 1, 2]], ids=["x", "y", "z"])
-def test_fluid_on_two_ranks_is_bit_identical(serial, grid, tmp_path):
+@pytest.mark.parametrize("grid", [[2, 1, 1], [1, 2, 1], [1, 1, 2], [3, 1, 1], [2, 2, 1]],
+                         ids=["x", "y", "z", "3x", "2x2y"])
+def test_fluid_on_several_ranks_is_bit_identical(serial, grid, tmp_path):
     # The update of a node depends on its 19 neighbours only, and the halo
-    # exchange copies values: the fields agree bit for bit. The totals and the
-    # wall force are sums over the ranks, in another order: round-off, 1e-13
-    # of the value (measured 2e-16).
+    # exchange copies values: the fields agree bit for bit. With 3 ranks
+    # along an axis the two neighbours differ, and 2 x 2 ranks carry edges
+    # and corners through a second rank. The totals and the wall force are
+    # sums over the ranks, in another order: round-off, 1e-13 of the value
+    # (measured 2e-16).
+    ranks = int(np.prod(grid))
     out = str(tmp_path / "fluid")
-    result = run("fluid.py", 2, out, json.dumps(grid))
-    assert result.stdout.count("done") == 1  # rank 0 prints, rank 1 does not
-    ranks = [dict(np.load(f"{out}_{r}.npz")) for r in range(2)]
+    result = run("fluid.py", ranks, out, json.dumps(grid))
+    assert result.stdout.count("done") == 1  # rank 0 prints, the others do not
+    ranks = [dict(np.load(f"{out}_{r}.npz")) for r in range(ranks)]
     for rank in ranks:
-        assert list(rank["grid"]) == grid and int(rank["ranks"]) == 2
+        assert list(rank["grid"]) == grid and int(rank["ranks"]) == len(ranks)
         for key in ("velocity", "density", "population"):
             assert np.array_equal(rank[key], serial[key]), key
         for key in ("mass", "momentum", "wall_force"):
@@ -90,23 +94,25 @@ def serial_cell(tmp_path_factory):
 
 @pytest.mark.parametrize("grid", [[2, 1, 1], [1, 1, 2]], ids=["x", "z"])
 def test_coupled_cell_across_ranks_is_bit_identical(serial_cell, grid, tmp_path):
-    # A 42-node cell carried by the flow across the rank boundary about six
-    # times along x (or eight along z) in 1000 steps. Every rank holds the
+    # A 42-node cell carried by the flow across the rank boundary three
+    # times along x (or four along z) in 1000 steps. Every rank holds the
     # particles; each stencil node's velocity comes from the rank that owns
     # it (the others add zeros, which is exact), each rank spreads onto its
-    # own nodes: positions, velocities, forces and the fluid agree bit for bit.
+    # own nodes: positions, velocities, forces and the fluid agree bit for
+    # bit, also after velocities were set with a coupling force pending.
     out = str(tmp_path / "cell")
     run("cell.py", 2, out, json.dumps(grid))
     start = np.array([7.0, 4.2, 3.9])
-    assert (np.abs(serial_cell["origin"] - start) > [40, -1, 25]).all()  # the cell travelled
+    assert (np.abs(serial_cell["origin"] - start) > [20, -1, 12]).all()  # the cell travelled
     for r in range(2):
         rank = dict(np.load(f"{out}_{r}.npz"))
         for key in ("pos", "v", "f", "velocity", "volume"):
             assert np.array_equal(rank[key], serial_cell[key]), key
         # fluid + particle momentum P + F dt/2 is conserved on 2 ranks as on
-        # one: round-off of 1000 steps of sums over 1024 nodes, measured
-        # 2.3e-11 (1 rank) and 3.6e-11 (2 ranks) of |P| = 598; a lost
-        # stencil contribution would change it by ~1e-3
+        # one (before the velocities set at the end): round-off of 500 LB
+        # steps of sums over 1024 nodes, measured 1.1e-11 (1 rank) and
+        # 1.9e-11 (2 ranks) against |P| = 598; a lost stencil contribution
+        # would change it by ~1e-3
         momentum = rank["momentum"]
         scale = np.linalg.norm(momentum[0])
         assert np.abs(momentum - momentum[0]).max() < 1e-12 * scale

@@ -1,7 +1,8 @@
 """Run by test_mpi.py on 1 and on several ranks: a coupled spherical cell
-carried by a driven periodic flow across the rank boundaries several times
-(the particles are on every rank; the fluid is decomposed); writes every
-rank's view to <out>_<rank>.npz."""
+carried by a periodic flow across the rank boundaries several times (the
+particles are on every rank; the fluid is decomposed), with an LB step every
+second MD step; then fluid velocities set while a coupling force is pending.
+Writes every rank's view to <out>_<rank>.npz."""
 import json
 import sys
 
@@ -11,11 +12,11 @@ import cellflow
 from cellflow.oif import OifCell, OifCellType, meshes
 
 out, grid = sys.argv[1], json.loads(sys.argv[2])
-system = cellflow.System(box_l=[16.0, 8.0, 8.0], time_step=0.1)
+system = cellflow.System(box_l=[16.0, 8.0, 8.0], time_step=0.05)
 lbf = cellflow.lb.LBFluid(agrid=1.0, tau=0.1, density=1.0, kinematic_viscosity=1.5,
                           ext_force_density=[0.0, 0.0, 0.0], node_grid=grid)
 system.lb = lbf
-lbf[:, :, :].velocity = [0.5, 0.0, 0.3]  # carries the cell about 3 boxes along x, 4 along z
+lbf[:, :, :].velocity = [0.5, 0.0, 0.3]  # carries the cell 1.5 boxes along x, 2 along z
 cell_type = OifCellType(system=system, mesh=meshes.sphere(42, 2.0), ks=0.05, kb=0.01, kal=0.05,
                         kag=1.0, kv=1.0)
 cell = OifCell(cell_type=cell_type, particle_type=0, origin=[7.0, 4.2, 3.9], particle_mass=1.0)
@@ -30,11 +31,16 @@ def conserved():
             + 0.5 * system.time_step * p.f.sum(axis=0))
 
 
-system.integrator.run(0)
+# with an LB step every second MD step (steps 0, 2, 4, ... after the force
+# calculation), the balance holds right after one: at steps 1, 101, 201, ...
+system.integrator.run(1)
 momentum = [conserved()]
 for _ in range(10):
     system.integrator.run(100)
     momentum.append(conserved())
+system.integrator.run(1)  # a coupling force is pending for the next LB step
+lbf[:, :, 3:5].velocity = [0.1, 0.2, -0.1]  # needs it on every rank (j = rho u - F/2)
+system.integrator.run(21)
 p = system.part.all()
 np.savez(f"{out}_{cellflow.mpi.rank}.npz", pos=p.pos, v=p.v, f=p.f,
          velocity=lbf[:, :, :].velocity, momentum=np.array(momentum),

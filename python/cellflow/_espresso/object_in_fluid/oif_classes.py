@@ -16,6 +16,7 @@ object whatever its type.
 import numpy as np
 
 from cellflow import oif as _cf
+from cellflow import mpi
 from cellflow._atomic import atomic_write_text
 from .oif_utils import (angle_btw_triangles, area_triangle, custom_str, get_triangle_normal, norm,
                         oif_calc_bending_force, oif_calc_global_area_force,
@@ -278,11 +279,14 @@ class OifCell(_cf.OifCell):
         if len(data) != self.get_n_nodes():
             raise ValueError(f"append_point_data_to_vtk: 'data' must have one value per node "
                              f"({self.get_n_nodes()}, got {len(data)})")
-        with open(file_name, "a") as f:
-            if first_append:
-                f.write(f"POINT_DATA {self.get_n_nodes()}\n")
-            f.write(f"SCALARS {data_name} float 1\nLOOKUP_TABLE default\n")
-            f.write("".join(f"{data[p.id]}\n" for p in self.mesh.points))
+        text = (f"POINT_DATA {self.get_n_nodes()}\n" if first_append else "") + \
+            f"SCALARS {data_name} float 1\nLOOKUP_TABLE default\n" + \
+            "".join(f"{data[p.id]}\n" for p in self.mesh.points)
+
+        def append():
+            with open(file_name, "a") as f:
+                f.write(text)
+        mpi.on_root(append)  # rank 0 writes (see cellflow.mpi)
 
     def output_raw_data(self, file_name=None, data=None):
         if file_name is None or data is None:
