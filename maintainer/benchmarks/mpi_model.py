@@ -1,0 +1,165 @@
+#!/usr/bin/env python3
+"""A measured model of the LB fluid on many MPI ranks (weak and strong scaling
+on paper).
+
+What a rank does per LB step, from the code (core/lb/LBFluid.cpp):
+- updates its block of b_x b_y b_z nodes (t_node per node, measured here on
+  one rank);
+- one ghost refresh: per split axis and side, one message of the 5
+  populations that cross that face, (b_u + 2)(b_v + 2) nodes of 8 B each
+  (fill_ghosts or fold_ghosts, alternating with the AA step);
+- one reduction of one int (the stability flag), plus one of 19 doubles per
+  boundary when there are walls (their forces);
+- with coupled particles, which every rank holds: two sums of 4 doubles per
+  touched lattice node (velocities and densities of the stencil nodes), and
+  the cells' own forces, computed on every rank alike.
+
+Measured here: t_node (1 rank, 128 x 128 x 64; a 16^3 block, in cache, is
+shown too: its cost per node is lower, loop overheads included, so t_node
+is pessimistic for the small blocks of strong scaling), and the cost of the
+halo on
+this machine's shared memory (2 ranks with the same block each, the split
+along z, against one rank alone). Assumed for a cluster (stated, not
+measured): a network of 12.5 GB/s per rank pair and 2 us per message
+(100 Gb/s InfiniBand), an allreduce of 2 log2(P) latencies, and no overlap
+of communication with the update (the code does not overlap yet).
+
+Usage (after the build):  ./build/cellflow maintainer/benchmarks/mpi_model.py [--quick]
+"""
+
+import argparse
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+
+BANDWIDTH = 12.5e9  # B/s per message stream, assumed (100 Gb/s InfiniBand)
+LATENCY = 2e-6  # s per message, assumed
+CROSSING = 5  # populations of D3Q19 that cross a face
+
+
+def measure(config):
+    import time
+    import cellflow
+    nx, ny, nz = config["shape"]
+    system = cellflow.System(box_l=[nx, ny, nz], time_step=1.0)
+    lbf = cellflow.lb.LBFluid(agrid=1.0, tau=1.0, density=1.0, kinematic_viscosity=1 / 6,
+                              ext_force_density=[1e-6, 0, 0], node_grid=config["grid"])
+    system.lb = lbf
+    system.integrator.run(4)
+    steps, best = config["steps"], float("inf")
+    for _ in range(config["repeats"]):
+        lbf._core.total_mass()  # the ranks start together
+        start = time.perf_counter()
+        system.integrator.run(steps)
+        lbf._core.total_mass()
+        best = min(best, time.perf_counter() - start)
+    return {"step": best / steps}
+
+
+def run(config, ranks):
+    env = dict(os.environ, OMP_NUM_THREADS="1")
+    command = [sys.executable, __file__, "--worker", json.dumps(config)]
+    if ranks > 1:
+        command = ["mpiexec", "-n", str(ranks), "--oversubscribe", "--bind-to", "core"] + \
+            (["--allow-run-as-root"] if os.geteuid() == 0 else []) + command
+    out = subprocess.run(command, env=env, check=True, capture_output=True, text=True)
+    return json.loads(out.stdout)
+
+
+def halo_bytes(block, grid):
+    """Bytes one rank sends per LB step: one message per split axis and side."""
+    total = 0
+    for axis in range(3):
+        if grid[axis] > 1:
+            u, v = (block[a] + 2 for a in range(3) if a != axis)
+            total += 2 * CROSSING * u * v * 8
+    return total
+
+
+def messages(grid):
+    return sum(2 for g in grid if g > 1)
+
+
+def predict(block, grid, t_node):
+    """Seconds per LB step on the cluster assumed above, and the parts."""
+    ranks = grid[0] * grid[1] * grid[2]
+    update = block[0] * block[1] * block[2] * t_node
+    halo = halo_bytes(block, grid) / BANDWIDTH + messages(grid) * LATENCY
+    reduce = 2 * math.log2(ranks) * LATENCY if ranks > 1 else 0.0
+    return update + halo + reduce, update, halo, reduce
+
+
+def cube_grid(ranks):
+    side = round(ranks ** (1 / 3))
+    assert side ** 3 == ranks
+    return [side] * 3
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="fewer steps (noisier)")
+    parser.add_argument("--worker", help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.worker:
+        result = measure(json.loads(args.worker))
+        import cellflow
+        if cellflow.mpi.is_root:
+            print(json.dumps(result))
+        return
+    if shutil.which("mpiexec") is None:
+        sys.exit("mpiexec not found: install openmpi-bin (maintainer/setup.sh does)")
+    steps, repeats = (20, 3) if args.quick else (50, 5)
+    block = [128, 128, 64]
+    one = run({"shape": block, "grid": [1, 1, 1], "steps": steps, "repeats": repeats}, 1)
+    two = run({"shape": [128, 128, 128], "grid": [1, 1, 2], "steps": steps,
+               "repeats": repeats}, 2)
+    t_node = one["step"] / (block[0] * block[1] * block[2])
+    small = run({"shape": [16, 16, 16], "grid": [1, 1, 1], "steps": 50 * steps,
+                 "repeats": repeats}, 1)
+
+    sent = halo_bytes(block, [1, 1, 2])
+    extra = two["step"] - one["step"]
+    print(f"measured: {1e9 * t_node:.2f} ns per node update on one rank "
+          f"({1e-6 / t_node:.0f} MLUPS); a 128x128x64 block per rank takes "
+          f"{1e3 * one['step']:.2f} ms per step alone and {1e3 * two['step']:.2f} ms on 2 "
+          f"ranks (split along z); a 16^3 block takes {1e6 * small['step']:.1f} us "
+          f"({1e9 * small['step'] / 16 ** 3:.2f} ns per node)")
+    print(f"  the halo there: {sent / 1e6:.2f} MB per rank and step in 2 messages, "
+          f"{1e3 * extra:+.2f} ms per step: an upper bound of its cost here, since the two "
+          f"ranks also share one memory bus for their updates")
+    print(f"assumed cluster: {BANDWIDTH / 1e9:.1f} GB/s and {1e6 * LATENCY:.0f} us per message, "
+          f"allreduce 2 log2(P) latencies, no overlap")
+    print()
+    print("weak scaling, b^3 nodes per rank, cubic grids of ranks (ms per step, efficiency):")
+    print(f"{'ranks':>6} {'b = 64':>16} {'b = 128':>16}")
+    for ranks in (1, 8, 64, 512, 4096):
+        grid = cube_grid(ranks)
+        row = []
+        for b in (64, 128):
+            t, update, _, _ = predict([b, b, b], grid, t_node)
+            row.append(f"{1e3 * t:7.2f} {update / t:7.0%}")
+        print(f"{ranks:>6} {row[0]:>16} {row[1]:>16}")
+    print()
+    n = 200  # the paper's closed calibration box: 200 um at agrid 1 um, 8e6 nodes
+    print("strong scaling, the paper's 200^3 box (ms per step, speedup; small blocks run in "
+          "cache, faster than t_node, which the model does not credit):")
+    single = n ** 3 * t_node
+    for ranks in (1, 8, 64, 512, 4096):
+        grid = cube_grid(ranks)
+        b = [math.ceil(n / g) for g in grid]
+        t, _, halo, reduce = predict(b, grid, t_node)
+        print(f"{ranks:>6} {1e3 * t:9.3f} {single / t:8.1f}   (halo {1e3 * halo:.3f}, "
+              f"reductions {1e3 * reduce:.3f} ms)")
+    print()
+    print("Not in the model: the cells. Every rank holds every particle (not decomposed "
+          "yet), so their forces cost the same on every rank, and the coupling adds two "
+          "sums of 32 B per touched lattice node per step over all ranks: for 100 RBCs "
+          "(about 1e5 touched nodes) 3.2 MB, ~0.5 ms at 12.5 GB/s, whatever the number of "
+          "ranks.")
+
+
+if __name__ == "__main__":
+    main()
