@@ -15,11 +15,8 @@ Usage (after the build):  ./build/cellflow maintainer/benchmarks/mpi.py [--quick
 """
 
 import argparse
-import json
-import os
-import shutil
-import subprocess
-import sys
+
+import fresh_process
 
 
 def measure(config):
@@ -56,15 +53,7 @@ def measure(config):
 
 
 def run(config, ranks, threads):
-    env = dict(os.environ, OMP_NUM_THREADS=str(threads))
-    command = [sys.executable, __file__, "--worker", json.dumps(config)]
-    if ranks > 1:
-        launcher = ["mpiexec", "-n", str(ranks), "--oversubscribe", "--bind-to", "core"]
-        if os.geteuid() == 0:
-            launcher.append("--allow-run-as-root")
-        command = launcher + command
-    out = subprocess.run(command, env=env, check=True, capture_output=True, text=True)
-    return json.loads(out.stdout)  # rank 0's: the others print to os.devnull
+    return fresh_process.run(__file__, config, threads, ranks)
 
 
 def main():
@@ -72,14 +61,8 @@ def main():
     parser.add_argument("--quick", action="store_true", help="fewer updates (noisier)")
     parser.add_argument("--worker", help=argparse.SUPPRESS)
     args = parser.parse_args()
-    if args.worker:
-        result = measure(json.loads(args.worker))
-        import cellflow
-        if cellflow.mpi.is_root:
-            print(json.dumps(result))
+    if fresh_process.serve(args.worker, measure):
         return
-    if shutil.which("mpiexec") is None:
-        sys.exit("mpiexec not found: install openmpi-bin (maintainer/setup.sh does)")
     updates = 5e7 if args.quick else 2e8
     repeats = 3 if args.quick else 5
     print(f"{'box':>16} {'1 rank':>8} {'2 ranks':>8} {'speedup':>7} {'grid':>9}"

@@ -28,12 +28,9 @@ Usage (after the build):  ./build/cellflow maintainer/benchmarks/mpi_model.py [-
 """
 
 import argparse
-import json
 import math
-import os
-import shutil
-import subprocess
-import sys
+
+import fresh_process
 
 BANDWIDTH = 12.5e9  # B/s per message stream, assumed (100 Gb/s InfiniBand)
 LATENCY = 2e-6  # s per message, assumed
@@ -60,13 +57,7 @@ def measure(config):
 
 
 def run(config, ranks):
-    env = dict(os.environ, OMP_NUM_THREADS="1")
-    command = [sys.executable, __file__, "--worker", json.dumps(config)]
-    if ranks > 1:
-        command = ["mpiexec", "-n", str(ranks), "--oversubscribe", "--bind-to", "core"] + \
-            (["--allow-run-as-root"] if os.geteuid() == 0 else []) + command
-    out = subprocess.run(command, env=env, check=True, capture_output=True, text=True)
-    return json.loads(out.stdout)
+    return fresh_process.run(__file__, config, 1, ranks)
 
 
 def halo_bytes(block, grid):
@@ -103,14 +94,8 @@ def main():
     parser.add_argument("--quick", action="store_true", help="fewer steps (noisier)")
     parser.add_argument("--worker", help=argparse.SUPPRESS)
     args = parser.parse_args()
-    if args.worker:
-        result = measure(json.loads(args.worker))
-        import cellflow
-        if cellflow.mpi.is_root:
-            print(json.dumps(result))
+    if fresh_process.serve(args.worker, measure):
         return
-    if shutil.which("mpiexec") is None:
-        sys.exit("mpiexec not found: install openmpi-bin (maintainer/setup.sh does)")
     steps, repeats = (20, 3) if args.quick else (50, 5)
     block = [128, 128, 64]
     one = run({"shape": block, "grid": [1, 1, 1], "steps": steps, "repeats": repeats}, 1)
