@@ -75,8 +75,6 @@ public:
   Vector3d box_l() const { return m_shape.cast<double>() * m_params.agrid; }
   /// Ranks along each axis.
   Vector3i const &rank_grid() const { return m_rank_grid; }
-  /// This rank's block: its first node and its nodes per axis.
-  LatticeBlock const &block() const { return m_block; }
   /// Whether this rank holds the node (global indices, folded periodically):
   /// the node getters answer for such nodes only.
   bool owns(Vector3i const &node) const;

@@ -1,8 +1,8 @@
 /// @file The local block of lattice nodes with one ghost layer.
 ///
-/// Today one block covers the whole periodic box; with a domain decomposition
-/// each rank would own one block (global_offset says where) and the halo
-/// exchange would become messages to the neighbours, with nothing else changed.
+/// Each rank owns one block of the lattice (offset says where); on one rank
+/// the block is the whole periodic box. LBFluid exchanges the ghost layer
+/// with the neighbouring blocks (messages, or copies of its own images).
 #pragma once
 
 #include "utils/Vector.hpp"
