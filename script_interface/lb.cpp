@@ -184,11 +184,8 @@ void bind_lb(py::module_ &m) {
            })
       .def("total_mass", &LBFluid::total_mass)
       .def("total_momentum", &LBFluid::total_momentum)
-      .def("write_vtk", [](LBFluid const &f, std::string const &path) {
-        if (communication::Communicator::world().size() > 1)
-          throw std::invalid_argument("LBFluid.write_vtk runs on one rank only for now");
-        io::write_lb_vtk(f, path);
-      });
+      .def("write_vtk",
+           [](LBFluid const &f, std::string const &path) { io::write_lb_vtk(f, path); });
 }
 
 } // namespace cellflow::bindings

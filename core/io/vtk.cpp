@@ -1,5 +1,6 @@
 #include "io/vtk.hpp"
 
+#include "communication/Communicator.hpp"
 #include "lb/LBFluid.hpp"
 
 #include <vtkDoubleArray.h>
@@ -16,6 +17,32 @@
 #include <stdexcept>
 
 namespace cellflow::io {
+
+namespace {
+
+/// Writes @p image to @p path through a temporary file (an existing file is
+/// replaced only by a complete one).
+void write_image(vtkImageData *image, std::string const &path) {
+  std::string const tmp = path + ".tmp";
+  if (!std::ofstream(tmp)) // report an unwritable path ourselves, before VTK logs it
+    throw std::runtime_error("write_vtk: cannot write '" + path + "' (" + std::strerror(errno) +
+                             ")");
+  vtkNew<vtkXMLImageDataWriter> writer;
+  writer->SetFileName(tmp.c_str());
+  writer->SetInputData(image);
+  writer->SetDataModeToAppended();
+  writer->EncodeAppendedDataOff();
+  if (writer->Write() != 1 || writer->GetErrorCode() != 0) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error("write_vtk: cannot write '" + path + "'");
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error("write_vtk: cannot rename the temporary file to '" + path + "'");
+  }
+}
+
+} // namespace
 
 void write_lb_vtk(lb::LBFluid const &fluid, std::string const &path) {
   Vector3i const n = fluid.shape();
@@ -36,37 +63,37 @@ void write_lb_vtk(lb::LBFluid const &fluid, std::string const &path) {
   boundary->SetName("boundary");
   boundary->SetNumberOfTuples(velocity->GetNumberOfTuples());
 
+  // every node from the rank that owns it (the others add zeros: exact);
+  // rank 0 writes, and its error, if any, is raised on every rank
   vtkIdType id = 0; // VTK's point order: x fastest
   for (int z = 0; z < n[2]; ++z)
     for (int y = 0; y < n[1]; ++y)
       for (int x = 0; x < n[0]; ++x, ++id) {
         Vector3i const node(x, y, z);
-        Vector3d const u = fluid.node_velocity(node);
+        bool const mine = fluid.owns(node);
+        Vector3d const u = mine ? fluid.node_velocity(node) : Vector3d::Zero();
         velocity->SetTuple3(id, u[0], u[1], u[2]);
-        density->SetValue(id, fluid.node_density(node));
+        density->SetValue(id, mine ? fluid.node_density(node) : 0.);
         boundary->SetValue(id, fluid.node_boundary(node) + 1);
       }
+  auto const &comm = communication::Communicator::world();
+  auto const count = static_cast<std::size_t>(velocity->GetNumberOfTuples());
+  comm.sum(velocity->GetPointer(0), 3 * count);
+  comm.sum(density->GetPointer(0), count);
   image->GetPointData()->AddArray(velocity);
   image->GetPointData()->AddArray(density);
   image->GetPointData()->AddArray(boundary);
-
-  std::string const tmp = path + ".tmp";
-  if (!std::ofstream(tmp)) // report an unwritable path ourselves, before VTK logs it
-    throw std::runtime_error("write_vtk: cannot write '" + path + "' (" + std::strerror(errno) +
-                             ")");
-  vtkNew<vtkXMLImageDataWriter> writer;
-  writer->SetFileName(tmp.c_str());
-  writer->SetInputData(image);
-  writer->SetDataModeToAppended();
-  writer->EncodeAppendedDataOff();
-  if (writer->Write() != 1 || writer->GetErrorCode() != 0) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error("write_vtk: cannot write '" + path + "'");
+  std::string error;
+  if (comm.rank() == 0) {
+    try {
+      write_image(image, path);
+    } catch (std::exception const &e) {
+      error = e.what();
+    }
   }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error("write_vtk: cannot rename the temporary file to '" + path + "'");
-  }
+  error = comm.broadcast(error, 0);
+  if (!error.empty())
+    throw std::runtime_error(error);
 }
 
 } // namespace cellflow::io

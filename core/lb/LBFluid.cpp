@@ -152,10 +152,9 @@ int LBFluid::global_boundary(Vector3i const &node) const {
 void LBFluid::require_one_rank(char const *what) const {
   int const ranks = communication::Communicator::world().size();
   if (ranks > 1)
-    throw std::invalid_argument(
-        std::string("LBFluid: ") + what + " runs on one rank only for now (this run has " +
-        std::to_string(ranks) +
-        "): LB checkpoints and the fluid's VTK output are not decomposed yet");
+    throw std::invalid_argument(std::string("LBFluid: ") + what +
+                                " runs on one rank only for now (this run has " +
+                                std::to_string(ranks) + "): LB checkpoints are not decomposed yet");
 }
 
 Vector3d LBFluid::node_position(Vector3i const &node) const {

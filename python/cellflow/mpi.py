@@ -12,8 +12,8 @@ each is a rank. Every rank runs the whole script with the same arguments:
   them, with the same values;
 - standard output is printed by rank 0 only (the others write to
   ``os.devnull``); standard error stays open on every rank;
-- CellFlow's writers (H5MD trajectories, cell observables, LB snapshots,
-  membrane VTK files) write on rank 0 only, and an error there (a file that
+- CellFlow's writers (H5MD trajectories, cell observables, LB snapshots and
+  VTK files, membrane VTK files) write on rank 0 only, and an error there (a file that
   exists, a full disk) is raised on every rank. A script's own files should
   be written on rank 0 too: ``if cellflow.mpi.is_root: ...``;
 - an exception that no rank catches ends the whole run (``MPI_Abort``) after
@@ -24,8 +24,9 @@ each is a rank. Every rank runs the whole script with the same arguments:
 Every rank holds all particles and computes their forces alike (the
 particles are not decomposed yet); the coupling to the fluid takes each
 stencil node's velocity from the rank that owns it, so a coupled run gives
-the one-rank trajectory bit for bit. LB checkpoints and ``LBFluid.write_vtk``
-run on one rank only, for now, and refuse with a ``ValueError`` on more.
+the one-rank trajectory bit for bit. ``LBFluid.write_vtk`` gathers the
+fluid on rank 0. LB checkpoints run on one rank only, for now, and refuse
+with a ``ValueError`` on more.
 """
 
 import builtins

@@ -43,7 +43,8 @@ def run(script, ranks, *args, timeout=120, check=True):
 def serial(tmp_path_factory):
     out = str(tmp_path_factory.mktemp("serial") / "fluid")
     run("fluid.py", 1, out, "[1, 1, 1]")
-    return dict(np.load(out + "_0.npz"))
+    with open(out + ".vti", "rb") as f:
+        return dict(np.load(out + "_0.npz"), vti=f.read())
 
 
 @pytest.mark.parametrize("grid", [[2, 1, 1], [1, 2, 1], [1, 1, 2], [3, 1, 1], [2, 2, 1]],
@@ -68,6 +69,8 @@ def test_fluid_on_several_ranks_is_bit_identical(serial, grid, tmp_path):
             np.testing.assert_allclose(rank[key], serial[key], rtol=1e-13,
                                        atol=1e-13 * np.abs(serial[key]).max(), err_msg=key)
     assert np.abs(serial["velocity"]).max() > 5e-3  # the fluid moves (wall 0.01)
+    with open(out + ".vti", "rb") as f:  # gathered by rank 0: the same file
+        assert f.read() == serial["vti"]
 
 
 def test_error_on_one_rank_is_raised_on_all(tmp_path):

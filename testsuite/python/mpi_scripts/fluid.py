@@ -1,6 +1,7 @@
 """Run by test_mpi.py on 1 and on several ranks: a driven flow between a
 fixed and a moving wall past a sphere, from a random start set by slices,
-over 200 steps; writes every rank's view of it to <out>_<rank>.npz."""
+over 200 steps; writes every rank's view of it to <out>_<rank>.npz, and the
+fluid to <out>.vti."""
 import json
 import sys
 
@@ -25,4 +26,5 @@ np.savez(f"{out}_{cellflow.mpi.rank}.npz", velocity=lbf[:, :, :].velocity,
          density=lbf[:, :, :].density, population=lbf[:, :, :].population,
          mass=lbf._core.total_mass(), momentum=lbf._core.total_momentum(),
          wall_force=top.get_force(), grid=lbf._core.rank_grid, ranks=cellflow.mpi.size)
+lbf.write_vtk(f"{out}.vti")  # collective, rank 0 writes
 print("done")  # rank 0 only
