@@ -221,10 +221,11 @@ template <bool ForceField, bool Prefetch> bool LBFluid::stream_collide() {
   constexpr double w0 = 1. / 3., w1 = 1. / 18., w2 = 1. / 36.;
   int unstable = 0;
 
-  // nodes [begin, begin + count) of a run (padded indices), returning the
-  // largest squared speed and the density sum (see below); count is a
-  // compile-time constant for the prefetched blocks
-  auto const span = [&](std::ptrdiff_t const begin, auto const count) {
+  // the nodes [begin, begin + count) of a run (padded indices); returns 1 if
+  // a node broke the limits. The 19 pointers are set up once per run: with a
+  // call per prefetched block, GCC reloaded and spilled them for every block
+  // (1.5x the instructions of 8 nodes of the plain loop).
+  auto const span = [&](std::ptrdiff_t const begin, std::ptrdiff_t const count) -> int {
     auto const [gs, as, dg3, rho0, ex, ey, ez, vmax2] = coefficients;
     // the force field exists (and is read) only with ForceField
     double *__restrict fx = ForceField ? force + begin : nullptr;
@@ -250,9 +251,9 @@ template <bool ForceField, bool Prefetch> bool LBFluid::stream_collide() {
     double *p16 = slots[16] + begin;
     double *p17 = slots[17] + begin;
     double *p18 = slots[18] + begin;
-    double u2_max = 0., rho_sum = 0.;
-#pragma omp simd reduction(max : u2_max) reduction(+ : rho_sum)
-    for (std::ptrdiff_t x = 0; x < count; ++x) {
+    // the update of node x, with its terms of the stability watch
+    auto const node = [&](std::ptrdiff_t const x, double &u2, double &r)
+        __attribute__((always_inline)) {
       double const n0 = p0[x], n1 = p1[x], n2 = p2[x], n3 = p3[x], n4 = p4[x], n5 = p5[x],
                    n6 = p6[x], n7 = p7[x], n8 = p8[x], n9 = p9[x], n10 = p10[x], n11 = p11[x],
                    n12 = p12[x], n13 = p13[x], n14 = p14[x], n15 = p15[x], n16 = p16[x],
@@ -301,11 +302,7 @@ template <bool ForceField, bool Prefetch> bool LBFluid::stream_collide() {
       double const syz = jhy * uz + gs * qyz + 0.5 * as * (uy * Fz + uz * Fy);
       double const jpx = jx + Fx, jpy = jy + Fy, jpz = jz + Fz;
       double const a = rho_dev - 1.5 * (sxx + syy + szz);
-      // stability watch, as reductions that vectorise: the largest speed
-      // on a fluid node, and a sum of densities that any NaN/inf poisons
-      double const mask = fl[x];
-      u2_max = std::max(u2_max, mask * (ux * ux + uy * uy + uz * uz));
-      rho_sum += mask * rho;
+      double const mask = fl[x]; // 1 on fluid nodes, 0 on solid and ghost ones
 
       double const e1 = w1 * (a + 4.5 * sxx), o1 = (3. * w1) * jpx;
       double const e3 = w1 * (a + 4.5 * syy), o3 = (3. * w1) * jpy;
@@ -340,40 +337,61 @@ template <bool ForceField, bool Prefetch> bool LBFluid::stream_collide() {
       p15[x] = mask * (e15 - o15);
       p18[x] = mask * (e17 + o17);
       p17[x] = mask * (e17 - o17);
-    }
-    return std::pair{u2_max, rho_sum};
-  };
-
-  // one work item: a contiguous run of one z plane; returns 1 if a node broke the limits
-  auto const update = [&](std::ptrdiff_t item) -> int {
-    int const z = 1 + static_cast<int>(item / chunks);
-    std::ptrdiff_t const chunk = item % chunks;
-    std::ptrdiff_t const begin = m_block.index(0, 1, z) + chunk * chunk_nodes;
-    std::ptrdiff_t const len = std::min(chunk_nodes, plane_len - chunk * chunk_nodes);
-    double u2_max = 0., rho_sum = 0.;
-    auto const add = [&](std::pair<double, double> const &r) {
-      u2_max = std::max(u2_max, r.first);
-      rho_sum += r.second;
+      u2 = mask * (ux * ux + uy * uy + uz * uz);
+      r = mask * rho;
     };
+    // stability watch, as reductions that vectorise: the largest speed on a
+    // fluid node, and a sum of densities that any NaN/inf poisons
+    double u2_max = 0., rho_sum = 0.;
     std::ptrdiff_t x0 = 0;
     if constexpr (Prefetch) {
       // Blocks of one cache line per stream, each prefetching the lines
       // prefetch_nodes ahead: the hardware prefetcher alone does not keep up
       // with 19 read-modify-write streams (plus mask and force), and the
       // kernel's memory time and arithmetic would not overlap.
-      for (; x0 + block_nodes <= len; x0 += block_nodes) {
-        std::ptrdiff_t const ahead = begin + x0 + prefetch_nodes;
-        for (double *const p : slots)
-          __builtin_prefetch(p + ahead, 1, 3);
-        __builtin_prefetch(fluid + ahead, 0, 3);
+      // (inlined: GCC takes a call of it for one without effects, and drops it)
+      auto const prefetch =
+          [](std::ptrdiff_t const at, auto *const... p) __attribute__((always_inline)) {
+        (__builtin_prefetch(p + at, 1, 3), ...);
+      };
+      // the watch per lane, reduced once after the blocks
+      double lane_u2[block_nodes] = {}, lane_rho[block_nodes] = {};
+      for (; x0 + block_nodes <= count; x0 += block_nodes) {
+        std::ptrdiff_t const ahead = x0 + prefetch_nodes;
+        prefetch(ahead, p0, p1, p2, p3, p4, p5, p6, p7, p8, p9, p10, p11, p12, p13, p14, p15, p16,
+                 p17, p18);
+        __builtin_prefetch(fl + ahead, 0, 3);
         if constexpr (ForceField)
-          for (int k = 0; k < 3; ++k)
-            __builtin_prefetch(force + k * stride + ahead, 1, 3);
-        add(span(begin + x0, std::integral_constant<std::ptrdiff_t, block_nodes>{}));
+          prefetch(ahead, fx, fy, fz);
+#pragma omp simd
+        for (std::ptrdiff_t l = 0; l < block_nodes; ++l) {
+          double u2, r;
+          node(x0 + l, u2, r);
+          lane_u2[l] = std::max(lane_u2[l], u2);
+          lane_rho[l] += r;
+        }
+      }
+      for (std::ptrdiff_t l = 0; l < block_nodes; ++l) {
+        u2_max = std::max(u2_max, lane_u2[l]);
+        rho_sum += lane_rho[l];
       }
     }
-    add(span(begin + x0, len - x0));
-    return static_cast<int>(!(u2_max <= coefficients.vmax2) || !std::isfinite(rho_sum));
+#pragma omp simd reduction(max : u2_max) reduction(+ : rho_sum)
+    for (std::ptrdiff_t x = x0; x < count; ++x) {
+      double u2, r;
+      node(x, u2, r);
+      u2_max = std::max(u2_max, u2);
+      rho_sum += r;
+    }
+    return static_cast<int>(!(u2_max <= vmax2) || !std::isfinite(rho_sum));
+  };
+
+  // one work item: a contiguous run of one z plane
+  auto const update = [&](std::ptrdiff_t item) {
+    int const z = 1 + static_cast<int>(item / chunks);
+    std::ptrdiff_t const chunk = item % chunks;
+    return span(m_block.index(0, 1, z) + chunk * chunk_nodes,
+                std::min(chunk_nodes, plane_len - chunk * chunk_nodes));
   };
   std::ptrdiff_t const items = nz * chunks;
   if (omp_get_max_threads() > 1) {
