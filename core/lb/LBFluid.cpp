@@ -510,18 +510,28 @@ void LBFluid::transfer_layer(int axis, int side, int sign, int from, int to) {
       // Single nodes a lattice row apart, each copy missing the cache twice:
       // a plain loop that prefetches 16 rows ahead (the x layers took 15% of
       // the kernel's time at 128^3 through for_rows, 5% this way).
+      // The planes are shared among the threads on large lattices.
       std::ptrdiff_t const ahead = 16 * b.stride_y;
-      for (int k = 1; k < Q; ++k) {
-        if (c[k][0] != sign)
-          continue;
-        double *const pk = m_pop.data() + k * b.size;
-        for (int z = 1; z <= n[2]; ++z)
+      auto const plane = [&](int z) {
+        for (int k = 1; k < Q; ++k) {
+          if (c[k][0] != sign)
+            continue;
+          double *const pk = m_pop.data() + k * b.size;
           for (int y = 1; y <= n[1]; ++y) {
             double *const node = pk + b.index(from, y, z);
             __builtin_prefetch(node + ahead, 0, 3);
             __builtin_prefetch(node + ahead + delta, 1, 3);
             node[delta] = node[0];
           }
+        }
+      };
+      if (run_parallel(static_cast<long long>(n[1]) * n[2])) {
+#pragma omp parallel for schedule(static)
+        for (int z = 1; z <= n[2]; ++z)
+          plane(z);
+      } else {
+        for (int z = 1; z <= n[2]; ++z)
+          plane(z);
       }
       return;
     }
