@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <limits>
@@ -190,6 +191,37 @@ void trim_reserve(std::string const &path) {
     (void)truncate(path.c_str(), static_cast<off_t>(eoa));
 }
 
+/// A writer killed while HDF5 flushed a frame can leave the end of allocation
+/// (EOA) that the superblock records behind what that flush wrote: HDF5 then
+/// refuses to read past it ("addr overflow") and would allocate over it. A
+/// file this writer leaves open ends with the room reserve() made (a clean
+/// close cuts it), so the EOA moves to the end of the file: what the flush
+/// wrote is addressable again (a chunk that did not reach the disk fails its
+/// checksum) and new frames go after it. Only for a version-0 superblock
+/// (HDF5 1.10's default) with 8-byte addresses and base address 0.
+void extend_allocation_to_file_end(std::string const &path) {
+  int const fd = ::open(path.c_str(), O_RDWR);
+  if (fd < 0)
+    return;
+  unsigned char sb[48];
+  struct stat st {};
+  auto const u64 = [&](int at) {
+    std::uint64_t v = 0;
+    for (int i = 7; i >= 0; --i)
+      v = v << 8 | sb[at + i];
+    return v;
+  };
+  if (::pread(fd, sb, sizeof sb, 0) == static_cast<ssize_t>(sizeof sb) && fstat(fd, &st) == 0 &&
+      std::memcmp(sb, "\x89HDF\r\n\x1a\n", 8) == 0 && sb[8] == 0 && sb[13] == 8 && u64(24) == 0 &&
+      u64(40) < static_cast<std::uint64_t>(st.st_size)) {
+    unsigned char eoa[8];
+    for (int i = 0; i < 8; ++i)
+      eoa[i] = static_cast<unsigned char>(static_cast<std::uint64_t>(st.st_size) >> (8 * i));
+    (void)::pwrite(fd, eoa, sizeof eoa, 40);
+  }
+  ::close(fd);
+}
+
 hsize_t first_extent(hid_t dset) {
   Handle space(H5Dget_space(dset), H5Sclose);
   hsize_t dims[4] = {0, 0, 0, 0};
@@ -252,6 +284,7 @@ H5mdWriter::H5mdWriter(std::string const &path, System const &system, bool appen
   if (append_mode && exists) {
     if (H5Fis_hdf5(path.c_str()) <= 0)
       fail(path, "not an HDF5 file (or truncated/damaged); cannot append");
+    extend_allocation_to_file_end(path);
     m.file = Handle(H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose);
     if (!m.file.valid())
       fail(path, "cannot be opened for writing");
@@ -295,19 +328,26 @@ H5mdWriter::H5mdWriter(std::string const &path, System const &system, bool appen
                      " frames, more than the file can hold "
                      "(damaged?)");
     std::vector<long long> steps(frames);
-    if (frames > 0) {
+    auto const read_steps = [&](hsize_t count) {
       Handle file_space(H5Dget_space(m.step[0].get()), H5Sclose);
       hsize_t const start = 0;
-      Handle memory_space(H5Screate_simple(1, &frames, nullptr), H5Sclose);
-      if (H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, &start, nullptr, &frames, nullptr) <
-              0 ||
-          H5Dread(m.step[0].get(), H5T_NATIVE_LLONG, memory_space.get(), file_space.get(),
-                  H5P_DEFAULT, steps.data()) < 0)
+      Handle memory_space(H5Screate_simple(1, &count, nullptr), H5Sclose);
+      return H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, &start, nullptr, &count,
+                                 nullptr) >= 0 &&
+             H5Dread(m.step[0].get(), H5T_NATIVE_LLONG, memory_space.get(), file_space.get(),
+                     H5P_DEFAULT, steps.data()) >= 0;
+    };
+    hsize_t readable = frames;
+    if (frames > 0 && !read_steps(frames)) {
+      // the last frame may be the one whose flush was cut short (its chunk
+      // fails its checksum): unfinished, dropped below
+      readable = frames - 1;
+      if (readable > 0 && !read_steps(readable))
         fail(path, "cannot read its steps (damaged?)");
     }
     // a writer killed between extending the step dataset and writing its
     // frame leaves the fill value at the end: an unfinished frame, dropped
-    hsize_t stored = frames;
+    hsize_t stored = readable;
     while (stored > 0 && steps[stored - 1] == std::numeric_limits<long long>::min())
       --stored;
     for (hsize_t k = 0; k < stored; ++k)

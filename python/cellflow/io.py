@@ -91,6 +91,15 @@ class TrajectoryError(ParameterError):
 ELEMENTS = ("position", "velocity", "force")
 
 
+def _row_readable(dset, row):
+    """Whether HDF5 reads entry ``row`` (along the first axis) of ``dset``."""
+    try:
+        dset[row]
+    except OSError:
+        return False
+    return True
+
+
 def read_trajectory(path):
     """The complete frames of a trajectory written by :class:`H5mdTrajectory`.
 
@@ -114,6 +123,15 @@ def read_trajectory(path):
             if frames * n * 72 > os.path.getsize(path):  # 3 x n x 3 doubles per frame
                 raise TrajectoryError(f"trajectory {path}: claims {frames} frames of {n} "
                                       f"particles, more than the file holds (damaged?)")
+            # shapes (of a frame, for the per-frame datasets) as the writer made them
+            shapes = {f"{e}/{d}": (dset.shape[1:], (n, 3) if d == "value" else ())
+                      for (e, d), dset in datasets.items()}
+            shapes["cell"] = (group["cell"].shape, (n,))
+            shapes["box/edges"] = (group["box/edges"].shape, (3,))
+            for name, (shape, expected) in shapes.items():
+                if shape != expected:
+                    raise TrajectoryError(f"trajectory {path}: damaged ({name}: shape {shape}, "
+                                          f"not {expected})")
             # a writer killed within a frame leaves it unfinished: its
             # chunks are missing at the end of some datasets
             for (e, d), dset in datasets.items():
@@ -122,6 +140,13 @@ def read_trajectory(path):
                     raise TrajectoryError(f"trajectory {path}: damaged ({e}/{d}: a chunk is "
                                           "missing before stored ones)")
                 frames = min(frames, stored)
+            # A writer killed while HDF5 flushed a frame can leave that frame's
+            # chunks past the end of allocation that the superblock records
+            # (HDF5 refuses to read them: "addr overflow"), or not on disk
+            # (their checksum fails): that frame is unfinished as well. An
+            # earlier frame that cannot be read is damage (the reads below raise).
+            if frames > 0 and not all(_row_readable(d, frames - 1) for d in datasets.values()):
+                frames -= 1
             for (e, d), dset in datasets.items():
                 problem = chunk_problem(dset, os.path.getsize(path), rows=frames)
                 if problem is not None:

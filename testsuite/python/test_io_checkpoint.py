@@ -174,6 +174,69 @@ def test_h5md_unfinished_frame_is_dropped(tmp_path):
     assert list(read_trajectory(path)["step"]) == [0, 10, 20, 30, 40]
 
 
+def test_h5md_frame_past_a_stale_end_of_allocation(tmp_path):
+    # A writer killed while HDF5 flushed a frame (seen once in CI, under
+    # load) leaves its chunks past the end of allocation (EOA) that the
+    # superblock records: HDF5 then refuses to read them ("addr overflow").
+    # Made here by setting the EOA (version 0 superblock, byte 40) to the
+    # address of the last position chunk. Reading returns the frames before
+    # it; appending makes the file's tail addressable again and continues it.
+    import struct
+    from cellflow.io import read_trajectory
+    s = make_system(thermal=False)
+    path = tmp_path / "traj.h5"
+    traj = cellflow.io.H5mdTrajectory(s, path, every=10)
+    s.integrator.run(30)
+    traj.close()
+    reference = read_trajectory(path)
+    with h5py.File(path, "r") as f:
+        dset = f["particles/all/position/value"]
+        last = max(dset.id.get_chunk_info(i).byte_offset for i in range(dset.id.get_num_chunks()))
+    data = bytearray(path.read_bytes())
+    assert data[8] == 0  # superblock version 0
+    data[40:48] = struct.pack("<Q", last)
+    path.write_bytes(bytes(data))
+    frames = read_trajectory(path)
+    assert list(frames["step"]) == [0, 10, 20]
+    assert np.array_equal(frames["position"], reference["position"][:3])
+    b = make_system(thermal=False)
+    b.integrator.run(30)
+    again = cellflow.io.H5mdTrajectory(b, path, every=10, mode="a")
+    b.integrator.run(10)
+    again.close()
+    appended = read_trajectory(path)
+    assert list(appended["step"]) == [0, 10, 20, 30, 40]
+    assert np.array_equal(appended["position"][:4], reference["position"])
+
+
+def test_h5md_damaged_number_layout_is_refused(tmp_path):
+    # HDF5 converts stored numbers by their precision, which numpy's dtype
+    # does not show: a damaged precision (found by fuzzing: 32 -> 0 bits)
+    # read the cell indices as zeros without an error. Made here by storing
+    # the cell indices as 16-bit-precision int32.
+    from cellflow.io import TrajectoryError, read_trajectory
+    s = make_system(thermal=False)
+    path = tmp_path / "traj.h5"
+    traj = cellflow.io.H5mdTrajectory(s, path, every=10)
+    s.integrator.run(10)
+    traj.close()
+    assert len(read_trajectory(path)["step"]) == 2
+    with h5py.File(path, "r+") as f:
+        group = f["particles/all"]
+        cell = group["cell"][()]
+        del group["cell"]
+        narrow = h5py.h5t.NATIVE_INT32.copy()
+        narrow.set_precision(16)
+        space = h5py.h5s.create_simple(cell.shape)
+        plist = h5py.h5p.create(h5py.h5p.DATASET_CREATE)
+        plist.set_chunk(cell.shape)
+        plist.set_fletcher32()
+        dset = h5py.h5d.create(group.id, b"cell", narrow, space, plist)
+        dset.write(h5py.h5s.ALL, h5py.h5s.ALL, cell)
+    with pytest.raises(TrajectoryError, match="cell: its int32 values are stored in a layout"):
+        read_trajectory(path)
+
+
 def test_h5md_bad_paths_fail_before_the_run(tmp_path):
     s = make_system(thermal=False)
     with pytest.raises(ValueError, match="folder .* does not exist"):
