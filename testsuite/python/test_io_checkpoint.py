@@ -149,17 +149,23 @@ def test_h5md_trajectory(tmp_path):
     again.close()
 
 
+def written_trajectory(tmp_path, steps):
+    """A system and the trajectory (every 10 steps) of its first ``steps`` steps."""
+    s = make_system(thermal=False)
+    path = tmp_path / "traj.h5"
+    traj = cellflow.io.H5mdTrajectory(s, path, every=10)
+    s.integrator.run(steps)
+    traj.close()
+    return s, path
+
+
 def test_h5md_unfinished_frame_is_dropped(tmp_path):
     # A writer killed between extending the datasets and writing the frame
     # (test_faults hits this now and then) leaves a last frame whose chunks
     # are missing: reading returns the frames before it, and appending
     # continues the file. Made here by extending some datasets by hand.
     from cellflow.io import read_trajectory
-    s = make_system(thermal=False)
-    path = tmp_path / "traj.h5"
-    traj = cellflow.io.H5mdTrajectory(s, path, every=10)
-    s.integrator.run(30)
-    traj.close()
+    s, path = written_trajectory(tmp_path, 30)
     with h5py.File(path, "r+") as f:  # every dataset one frame longer, nothing written
         for element in ("position", "velocity", "force"):
             for name in ("value", "step", "time"):
@@ -183,11 +189,7 @@ def test_h5md_frame_past_a_stale_end_of_allocation(tmp_path):
     # it; appending makes the file's tail addressable again and continues it.
     import struct
     from cellflow.io import read_trajectory
-    s = make_system(thermal=False)
-    path = tmp_path / "traj.h5"
-    traj = cellflow.io.H5mdTrajectory(s, path, every=10)
-    s.integrator.run(30)
-    traj.close()
+    _, path = written_trajectory(tmp_path, 30)
     reference = read_trajectory(path)
     with h5py.File(path, "r") as f:
         dset = f["particles/all/position/value"]
@@ -215,11 +217,7 @@ def test_h5md_damaged_number_layout_is_refused(tmp_path):
     # read the cell indices as zeros without an error. Made here by storing
     # the cell indices as 16-bit-precision int32.
     from cellflow.io import TrajectoryError, read_trajectory
-    s = make_system(thermal=False)
-    path = tmp_path / "traj.h5"
-    traj = cellflow.io.H5mdTrajectory(s, path, every=10)
-    s.integrator.run(10)
-    traj.close()
+    _, path = written_trajectory(tmp_path, 10)
     assert len(read_trajectory(path)["step"]) == 2
     with h5py.File(path, "r+") as f:
         group = f["particles/all"]
