@@ -197,12 +197,15 @@ void trim_reserve(std::string const &path) {
 /// file this writer leaves open ends with the room reserve() made (a clean
 /// close cuts it), so the EOA moves to the end of the file: what the flush
 /// wrote is addressable again (a chunk that did not reach the disk fails its
-/// checksum) and new frames go after it. Only for a version-0 superblock
-/// (HDF5 1.10's default) with 8-byte addresses and base address 0.
-void extend_allocation_to_file_end(std::string const &path) {
+/// checksum, unless it reads as zeros: the appender drops that frame) and
+/// new frames go after it. Returns the EOA it moved (HADDR_UNDEF if none).
+/// Only for a version-0 superblock (HDF5's default, earliest format) with
+/// 8-byte addresses and base address 0.
+haddr_t extend_allocation_to_file_end(std::string const &path) {
   int const fd = ::open(path.c_str(), O_RDWR);
   if (fd < 0)
-    return;
+    return HADDR_UNDEF;
+  haddr_t moved_from = HADDR_UNDEF;
   unsigned char sb[48];
   struct stat st {};
   auto const u64 = [&](int at) {
@@ -217,9 +220,44 @@ void extend_allocation_to_file_end(std::string const &path) {
     unsigned char eoa[8];
     for (int i = 0; i < 8; ++i)
       eoa[i] = static_cast<unsigned char>(static_cast<std::uint64_t>(st.st_size) >> (8 * i));
-    (void)::pwrite(fd, eoa, sizeof eoa, 40);
+    if (::pwrite(fd, eoa, sizeof eoa, 40) == static_cast<ssize_t>(sizeof eoa))
+      moved_from = u64(40);
   }
   ::close(fd);
+  return moved_from;
+}
+
+/// Whether the chunk of entry @p row of @p dset lies below @p eoa.
+bool chunk_below(hid_t dset, hsize_t row, haddr_t eoa) {
+  hsize_t const offset[3] = {row, 0, 0};
+  unsigned filter_mask = 0;
+  haddr_t address = HADDR_UNDEF;
+  hsize_t size = 0;
+  return H5Dget_chunk_info_by_coord(dset, offset, &filter_mask, &address, &size) >= 0 &&
+         address != HADDR_UNDEF && address + size <= eoa;
+}
+
+/// Whether HDF5 reads entry @p row (along the first axis) of @p dset, of at
+/// most @p max_values values (more is a damaged shape).
+bool row_readable(hid_t dset, hsize_t row, hsize_t max_values) {
+  Handle space(H5Dget_space(dset), H5Sclose);
+  int const rank = space.valid() ? H5Sget_simple_extent_ndims(space.get()) : -1;
+  if (rank < 1 || rank > 3)
+    return false;
+  hsize_t dims[3] = {0, 0, 0}, start[3] = {row, 0, 0};
+  H5Sget_simple_extent_dims(space.get(), dims, nullptr);
+  dims[0] = 1;
+  for (int a = 1; a < rank; ++a)
+    if (dims[a] == 0 || dims[a] > max_values)
+      return false;
+  hsize_t const count = (rank > 1 ? dims[1] : 1) * (rank > 2 ? dims[2] : 1);
+  if (count > max_values)
+    return false;
+  std::vector<double> values(static_cast<std::size_t>(count));
+  Handle memory(H5Screate_simple(rank, dims, nullptr), H5Sclose);
+  return H5Sselect_hyperslab(space.get(), H5S_SELECT_SET, start, nullptr, dims, nullptr) >= 0 &&
+         H5Dread(dset, H5T_NATIVE_DOUBLE, memory.get(), space.get(), H5P_DEFAULT, values.data()) >=
+             0;
 }
 
 hsize_t first_extent(hid_t dset) {
@@ -284,7 +322,7 @@ H5mdWriter::H5mdWriter(std::string const &path, System const &system, bool appen
   if (append_mode && exists) {
     if (H5Fis_hdf5(path.c_str()) <= 0)
       fail(path, "not an HDF5 file (or truncated/damaged); cannot append");
-    extend_allocation_to_file_end(path);
+    haddr_t const stale_eoa = extend_allocation_to_file_end(path);
     m.file = Handle(H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose);
     if (!m.file.valid())
       fail(path, "cannot be opened for writing");
@@ -327,22 +365,27 @@ H5mdWriter::H5mdWriter(std::string const &path, System const &system, bool appen
       fail(path, "claims " + std::to_string(frames) +
                      " frames, more than the file can hold "
                      "(damaged?)");
-    std::vector<long long> steps(frames);
-    auto const read_steps = [&](hsize_t count) {
+    // The last frame may be the one whose flush was cut short: unfinished,
+    // and dropped (as read_trajectory() drops it) if a chunk of it fails to
+    // read or lay beyond the EOA that the superblock recorded (its bytes may
+    // not have reached the disk: zeros pass the checksum).
+    hsize_t readable = frames;
+    if (frames > 0)
+      for (hid_t d : m.datasets())
+        if (!row_readable(d, frames - 1, 3 * static_cast<hsize_t>(m.n)) ||
+            (stale_eoa != HADDR_UNDEF && !chunk_below(d, frames - 1, stale_eoa))) {
+          readable = frames - 1;
+          break;
+        }
+    std::vector<long long> steps(readable);
+    if (readable > 0) {
       Handle file_space(H5Dget_space(m.step[0].get()), H5Sclose);
       hsize_t const start = 0;
-      Handle memory_space(H5Screate_simple(1, &count, nullptr), H5Sclose);
-      return H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, &start, nullptr, &count,
-                                 nullptr) >= 0 &&
-             H5Dread(m.step[0].get(), H5T_NATIVE_LLONG, memory_space.get(), file_space.get(),
-                     H5P_DEFAULT, steps.data()) >= 0;
-    };
-    hsize_t readable = frames;
-    if (frames > 0 && !read_steps(frames)) {
-      // the last frame may be the one whose flush was cut short (its chunk
-      // fails its checksum): unfinished, dropped below
-      readable = frames - 1;
-      if (readable > 0 && !read_steps(readable))
+      Handle memory_space(H5Screate_simple(1, &readable, nullptr), H5Sclose);
+      if (H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, &start, nullptr, &readable,
+                              nullptr) < 0 ||
+          H5Dread(m.step[0].get(), H5T_NATIVE_LLONG, memory_space.get(), file_space.get(),
+                  H5P_DEFAULT, steps.data()) < 0)
         fail(path, "cannot read its steps (damaged?)");
     }
     // a writer killed between extending the step dataset and writing its

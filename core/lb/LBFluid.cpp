@@ -172,7 +172,7 @@ constexpr std::ptrdiff_t chunk_nodes = 1024;
 // many nodes ahead (64 was the best of 64-512 at 128^3 on this machine).
 constexpr std::ptrdiff_t block_nodes = 8, prefetch_nodes = 64;
 // Populations above this size are prefetched. Measured on one thread here
-// (forcing each kernel in turn, same process): the plain loop wins by 20-25%
+// (forcing each kernel in turn, same process): the plain loop wins by 10-25%
 // up to 48^3 (19 MB), the prefetched one from 56^3 (30 MB) on, by 35% there
 // and 50-65% at 64^3-128^3 (1.3-1.5x on 2 threads); this core's share of the
 // L3 cache is 32 MB.
@@ -510,28 +510,30 @@ void LBFluid::transfer_layer(int axis, int side, int sign, int from, int to) {
       // Single nodes a lattice row apart, each copy missing the cache twice:
       // a plain loop that prefetches 16 rows ahead (the x layers took 15% of
       // the kernel's time at 128^3 through for_rows, 5% this way).
-      // The planes are shared among the threads on large lattices.
+      // Array by array (the prefetch runs on into the next plane), the planes
+      // shared among the threads on large lattices.
       std::ptrdiff_t const ahead = 16 * b.stride_y;
-      auto const plane = [&](int z) {
-        for (int k = 1; k < Q; ++k) {
-          if (c[k][0] != sign)
-            continue;
-          double *const pk = m_pop.data() + k * b.size;
-          for (int y = 1; y <= n[1]; ++y) {
-            double *const node = pk + b.index(from, y, z);
-            __builtin_prefetch(node + ahead, 0, 3);
-            __builtin_prefetch(node + ahead + delta, 1, 3);
-            node[delta] = node[0];
-          }
+      auto const plane = [&](double *const pk, int z) {
+        for (int y = 1; y <= n[1]; ++y) {
+          double *const node = pk + b.index(from, y, z);
+          __builtin_prefetch(node + ahead, 0, 3);
+          __builtin_prefetch(node + ahead + delta, 1, 3);
+          node[delta] = node[0];
         }
       };
-      if (run_parallel(static_cast<long long>(n[1]) * n[2])) {
+      bool const threads = run_parallel(static_cast<long long>(n[1]) * n[2]);
+      for (int k = 1; k < Q; ++k) {
+        if (c[k][0] != sign)
+          continue;
+        double *const pk = m_pop.data() + k * b.size;
+        if (threads) {
 #pragma omp parallel for schedule(static)
-        for (int z = 1; z <= n[2]; ++z)
-          plane(z);
-      } else {
-        for (int z = 1; z <= n[2]; ++z)
-          plane(z);
+          for (int z = 1; z <= n[2]; ++z)
+            plane(pk, z);
+        } else {
+          for (int z = 1; z <= n[2]; ++z)
+            plane(pk, z);
+        }
       }
       return;
     }

@@ -5,6 +5,18 @@ import itertools
 import numpy as np
 
 
+def type_problem(dset):
+    """What is wrong with how a dataset stores its numbers, or None.
+
+    HDF5 converts a stored number by its precision and bit offset, which the
+    numpy dtype does not show: a damaged precision reads as other numbers
+    without an error (0 bits: zeros). The writers store native types."""
+    import h5py
+    if dset.dtype.kind in "iuf" and not dset.id.get_type().equal(h5py.h5t.py_create(dset.dtype)):
+        return f"its {dset.dtype} values are stored in a layout the writer does not make"
+    return None
+
+
 def chunk_problem(dset, file_size, rows=None):
     """What is wrong with the storage of a chunked dataset, or None.
 
@@ -13,15 +25,12 @@ def chunk_problem(dset, file_size, rows=None):
     checksum: both would give wrong values without an error. So every chunk must be there, in place, with
     all filters applied; and an uncompressed dataset cannot be larger than the
     file (a damaged count would otherwise allocate it). Its numbers must be
-    stored as the writers store them (see below). ``rows``: check only
+    stored as the writers store them (type_problem). ``rows``: check only
     the first ``rows`` entries along the first axis (the complete frames of a
     trajectory; the datasets may hold a partly written one beyond them)."""
-    import h5py
-    # HDF5 converts a stored number by its precision and bit offset, which
-    # the numpy dtype does not show: a damaged precision reads as other
-    # numbers without an error (0 bits: zeros). The writers store native types.
-    if dset.dtype.kind in "iuf" and not dset.id.get_type().equal(h5py.h5t.py_create(dset.dtype)):
-        return f"its {dset.dtype} values are stored in a layout the writer does not make"
+    problem = type_problem(dset)
+    if problem is not None:
+        return problem
     if dset.size == 0:
         return None
     if int(dset.size) * dset.dtype.itemsize > file_size:

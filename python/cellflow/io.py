@@ -22,7 +22,7 @@ import os
 import numpy as np
 
 from . import _cellflow, mpi
-from ._hdf5 import chunk_problem, stored_rows
+from ._hdf5 import chunk_problem, stored_rows, type_problem
 from ._params import ParameterError, integer
 
 
@@ -118,6 +118,13 @@ def read_trajectory(path):
         with h5py.File(path, "r") as f:
             group = f["particles/all"]
             datasets = {(e, d): group[f"{e}/{d}"] for e in ELEMENTS for d in ("value", "step", "time")}
+            # before anything is read: HDF5 misreads (or crashes on) damaged types
+            named = {f"{e}/{d}": dset for (e, d), dset in datasets.items()}
+            named.update((name, group[name]) for name in ("species", "cell", "box/edges"))
+            for name, dset in named.items():
+                problem = type_problem(dset)
+                if problem is not None:
+                    raise TrajectoryError(f"trajectory {path}: damaged ({name}: {problem})")
             frames = min(d.shape[0] for d in datasets.values())
             n = group["species"].shape[0]
             if frames * n * 72 > os.path.getsize(path):  # 3 x n x 3 doubles per frame

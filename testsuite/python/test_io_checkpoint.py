@@ -180,24 +180,44 @@ def test_h5md_unfinished_frame_is_dropped(tmp_path):
     assert list(read_trajectory(path)["step"]) == [0, 10, 20, 30, 40]
 
 
-def test_h5md_frame_past_a_stale_end_of_allocation(tmp_path):
-    # A writer killed while HDF5 flushed a frame (seen once in CI, under
-    # load) leaves its chunks past the end of allocation (EOA) that the
-    # superblock records: HDF5 then refuses to read them ("addr overflow").
-    # Made here by setting the EOA (version 0 superblock, byte 40) to the
-    # address of the last position chunk. Reading returns the frames before
-    # it; appending makes the file's tail addressable again and continues it.
+def stale_end_of_allocation(path, lost):
+    """Damage a closed trajectory as a writer killed while HDF5 flushed its
+    last frame can: the superblock's end of allocation (EOA; version 0
+    superblock, byte 40) at the last position chunk, whose bytes are zeroed
+    if ``lost`` (they did not reach the disk). Returns the file's size."""
     import struct
+    with h5py.File(path, "r") as f:
+        dset = f["particles/all/position/value"]
+        info = max((dset.id.get_chunk_info(i) for i in range(dset.id.get_num_chunks())),
+                   key=lambda c: c.byte_offset)
+    data = bytearray(path.read_bytes())
+    assert data[8] == 0 and struct.unpack("<Q", data[40:48])[0] == len(data)  # v0, EOA = end
+    data[40:48] = struct.pack("<Q", info.byte_offset)
+    if lost:
+        data[info.byte_offset:info.byte_offset + info.size] = bytes(info.size)
+    path.write_bytes(bytes(data))
+    return len(data)
+
+
+def position_chunk_offsets(path, first_frame):
+    with h5py.File(path, "r") as f:
+        dset = f["particles/all/position/value"]
+        return [c.byte_offset for c in (dset.id.get_chunk_info(i)
+                                        for i in range(dset.id.get_num_chunks()))
+                if c.chunk_offset[0] >= first_frame]
+
+
+def test_h5md_frame_past_a_stale_end_of_allocation(tmp_path):
+    # A writer killed while HDF5 flushed a frame (seen in CI under load, and
+    # in 1 of 120 kills of maintainer-style stress runs) leaves the chunks of
+    # that frame past the EOA that the superblock records: HDF5 refuses to
+    # read them ("addr overflow"), and would allocate new data over them and
+    # over anything else that flush wrote. Reading returns the frames before
+    # it; appending moves the EOA to the file's end and writes after it.
     from cellflow.io import read_trajectory
     _, path = written_trajectory(tmp_path, 30)
     reference = read_trajectory(path)
-    with h5py.File(path, "r") as f:
-        dset = f["particles/all/position/value"]
-        last = max(dset.id.get_chunk_info(i).byte_offset for i in range(dset.id.get_num_chunks()))
-    data = bytearray(path.read_bytes())
-    assert data[8] == 0  # superblock version 0
-    data[40:48] = struct.pack("<Q", last)
-    path.write_bytes(bytes(data))
+    size = stale_end_of_allocation(path, lost=False)
     frames = read_trajectory(path)
     assert list(frames["step"]) == [0, 10, 20]
     assert np.array_equal(frames["position"], reference["position"][:3])
@@ -209,6 +229,26 @@ def test_h5md_frame_past_a_stale_end_of_allocation(tmp_path):
     appended = read_trajectory(path)
     assert list(appended["step"]) == [0, 10, 20, 30, 40]
     assert np.array_equal(appended["position"][:4], reference["position"])
+    assert max(position_chunk_offsets(path, 3)) >= size  # new frames after the old end
+
+
+def test_h5md_frame_lost_in_a_flush_is_dropped_on_append(tmp_path):
+    # As above, and the last frame's position chunk never reached the disk
+    # (zeros, which pass Fletcher-32). An appender continuing after that
+    # frame (at step 40) drops it, as read_trajectory does, and keeps the
+    # frames before it.
+    from cellflow.io import read_trajectory
+    _, path = written_trajectory(tmp_path, 30)
+    reference = read_trajectory(path)
+    stale_end_of_allocation(path, lost=True)
+    b = make_system(thermal=False)
+    b.integrator.run(40)
+    again = cellflow.io.H5mdTrajectory(b, path, every=10, mode="a")
+    b.integrator.run(10)
+    again.close()
+    appended = read_trajectory(path)
+    assert list(appended["step"]) == [0, 10, 20, 40, 50]
+    assert np.array_equal(appended["position"][:3], reference["position"][:3])
 
 
 def test_h5md_damaged_number_layout_is_refused(tmp_path):
