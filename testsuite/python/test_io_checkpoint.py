@@ -207,6 +207,17 @@ def position_chunk_offsets(path, first_frame):
                 if c.chunk_offset[0] >= first_frame]
 
 
+def appended_from(path, step):
+    """The trajectory after a system at ``step`` appends 10 steps to it."""
+    from cellflow.io import read_trajectory
+    b = make_system(thermal=False)
+    b.integrator.run(step)
+    again = cellflow.io.H5mdTrajectory(b, path, every=10, mode="a")
+    b.integrator.run(10)
+    again.close()
+    return read_trajectory(path)
+
+
 def test_h5md_frame_past_a_stale_end_of_allocation(tmp_path):
     # A writer killed while HDF5 flushed a frame (seen in CI under load, and
     # in 1 of 120 kills of maintainer-style stress runs) leaves the chunks of
@@ -221,12 +232,7 @@ def test_h5md_frame_past_a_stale_end_of_allocation(tmp_path):
     frames = read_trajectory(path)
     assert list(frames["step"]) == [0, 10, 20]
     assert np.array_equal(frames["position"], reference["position"][:3])
-    b = make_system(thermal=False)
-    b.integrator.run(30)
-    again = cellflow.io.H5mdTrajectory(b, path, every=10, mode="a")
-    b.integrator.run(10)
-    again.close()
-    appended = read_trajectory(path)
+    appended = appended_from(path, 30)
     assert list(appended["step"]) == [0, 10, 20, 30, 40]
     assert np.array_equal(appended["position"][:4], reference["position"])
     assert max(position_chunk_offsets(path, 3)) >= size  # new frames after the old end
@@ -241,12 +247,7 @@ def test_h5md_frame_lost_in_a_flush_is_dropped_on_append(tmp_path):
     _, path = written_trajectory(tmp_path, 30)
     reference = read_trajectory(path)
     stale_end_of_allocation(path, lost=True)
-    b = make_system(thermal=False)
-    b.integrator.run(40)
-    again = cellflow.io.H5mdTrajectory(b, path, every=10, mode="a")
-    b.integrator.run(10)
-    again.close()
-    appended = read_trajectory(path)
+    appended = appended_from(path, 40)
     assert list(appended["step"]) == [0, 10, 20, 40, 50]
     assert np.array_equal(appended["position"][:3], reference["position"][:3])
 
