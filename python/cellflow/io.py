@@ -148,10 +148,10 @@ def read_trajectory(path):
                                           "missing before stored ones)")
                 frames = min(frames, stored)
             # A writer killed while HDF5 flushed a frame can leave that frame's
-            # chunks past the end of allocation that the superblock records
-            # (HDF5 refuses to read them: "addr overflow"), or not on disk
-            # (their checksum fails): that frame is unfinished as well. An
-            # earlier frame that cannot be read is damage (the reads below raise).
+            # chunks past the end of allocation that the superblock records:
+            # HDF5 refuses to read them ("addr overflow"). That frame is
+            # unfinished as well (the appender drops it too). An earlier frame
+            # that cannot be read is damage (the reads below raise).
             if frames > 0 and not all(_row_readable(d, frames - 1) for d in datasets.values()):
                 frames -= 1
             for (e, d), dset in datasets.items():
