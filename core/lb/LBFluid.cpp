@@ -920,20 +920,55 @@ void LBFluid::build_stencils(std::vector<Vector3d> const &pos) {
   }
   st.pos = pos;
   // The nodes of the stencils change only when a particle crosses a lattice
-  // plane: keep the numbering of the nodes until then.
-  if (st.valid_nodes && m_new_index == st.index) {
-    st.valid = true;
-    return;
+  // plane, and then only for a few entries: keep the numbering of the nodes
+  // and give the changed entries the slots of their new nodes (new slots at
+  // the end). Nodes no longer touched keep their slots (their moments are
+  // computed, zeros are spread onto them); the results do not depend on the
+  // numbering. A full numbering restores the lattice order once the changed
+  // entries since the last one reach a quarter of the slots.
+  if (st.valid_nodes && m_new_index.size() == st.index.size()) {
+    std::int32_t const *old_index = st.index.data();
+    std::ptrdiff_t changed = 0;
+    std::ptrdiff_t const count = static_cast<std::ptrdiff_t>(entries);
+#pragma omp parallel for simd reduction(+ : changed) if (run_parallel(count))
+    for (std::ptrdiff_t e = 0; e < count; ++e)
+      changed += index[e] != old_index[e];
+    if (st.changed + changed <= static_cast<std::ptrdiff_t>(st.node.size()) / 4) {
+      if (changed > 0)
+        update_stencil_nodes();
+      st.changed += changed;
+      st.valid = true;
+      return;
+    }
   }
   st.index.swap(m_new_index);
   st.slot.resize(entries);
-  // Number the touched fluid nodes in lattice order, so that their moments
-  // and forces are visited with the memory access pattern of the kernel:
-  // mark them (-2), sweep the marked range, then look the slots up. Entries on
-  // boundary nodes (weight 0) point to the extra slot past the last one, whose
-  // velocity and inverse density are 0.
   number_stencil_nodes();
   st.valid = st.valid_nodes = true;
+}
+
+std::int32_t LBFluid::stencil_local_index(std::int32_t node) const {
+  Vector3i const g(node % m_shape[0], node / m_shape[0] % m_shape[1],
+                   node / (m_shape[0] * m_shape[1]));
+  return owns(g) ? static_cast<std::int32_t>(local_index(g)) : -1;
+}
+
+void LBFluid::update_stencil_nodes() {
+  Stencils &st = m_stencils;
+  float const *mask = m_global_fluid.data();
+  for (std::size_t e = 0; e < st.index.size(); ++e) {
+    std::int32_t const node = m_new_index[e];
+    if (node == st.index[e])
+      continue;
+    st.index[e] = node;
+    int &slot = m_node_slot[node];
+    if (mask[node] != 0.f && slot < 0) { // a node new to the stencils
+      slot = static_cast<int>(st.node.size());
+      st.node.push_back(node);
+      st.local.push_back(stencil_local_index(node));
+    }
+    st.slot[e] = mask[node] != 0.f ? slot : 0;
+  }
 }
 
 void LBFluid::number_stencil_nodes() {
@@ -944,11 +979,19 @@ void LBFluid::number_stencil_nodes() {
   if (m_node_slot.empty()) // allocated by the first coupled particle
     m_node_slot.assign(m_global_fluid.size(), -1);
   int *node_slot = m_node_slot.data();
-  // The work is cut into `parts` contiguous, ordered pieces (of the marked
-  // lattice range, or of the entries); each parallel loop below runs over the
-  // parts, and the serial steps in between allocate and add up, so that the
-  // numbering and the order of the entries are those of one serial pass
-  // whatever the number of threads (and no allocation happens in a region).
+  // forget the last numbering: its nodes, or all after the boundaries changed
+  if (st.valid_nodes)
+    parallel_for(static_cast<int>(st.node.size()) - 1,
+                 [&](int s) { node_slot[st.node[s + 1]] = -1; });
+  else
+    std::fill(m_node_slot.begin(), m_node_slot.end(), -1);
+  // Number the touched fluid nodes in lattice order, so that their moments
+  // and forces are visited with the memory access pattern of the kernel:
+  // mark them (-2), sweep the marked range, then look the slots up. Slot 0
+  // stands for the boundary nodes (weight 0): its velocity, inverse density
+  // and force are 0. The work is cut into `parts` contiguous, ordered pieces
+  // of the marked lattice range; the numbering is that of one serial pass
+  // whatever the number of threads.
   int const parts = run_parallel(entries / 8) ? omp_get_max_threads() : 1;
   constexpr int touched = -2;
   std::int32_t lo = std::numeric_limits<std::int32_t>::max(), hi = -1;
@@ -963,9 +1006,9 @@ void LBFluid::number_stencil_nodes() {
   auto const share = [parts](std::ptrdiff_t begin, std::ptrdiff_t end, int k) {
     return begin + (end - begin) * k / parts;
   };
-  // number the marked nodes in lattice order: count per part, then number
+  // count per part, then number from slot 1 on
   std::vector<int> &first_slot = m_part_offsets;
-  first_slot.assign(static_cast<std::size_t>(parts) + 1, 0);
+  first_slot.assign(static_cast<std::size_t>(parts) + 1, 1);
 #pragma omp parallel for schedule(static) num_threads(parts)
   for (int t = 0; t < parts; ++t) {
     int count = 0;
@@ -977,10 +1020,7 @@ void LBFluid::number_stencil_nodes() {
     first_slot[t + 1] += first_slot[t];
   int const slots = first_slot[parts];
   st.node.resize(static_cast<std::size_t>(slots));
-  std::vector<int> &offsets = m_slot_offsets; // per part and slot: count, then fill position
-  offsets.assign(static_cast<std::size_t>(parts) * slots, 0);
-  // slots of the entries (boundary entries: the extra slot past the last),
-  // and the number per slot in each part of the entries
+  st.node[0] = -1;
 #pragma omp parallel for schedule(static) num_threads(parts)
   for (int t = 0; t < parts; ++t) {
     int slot = first_slot[t];
@@ -990,44 +1030,13 @@ void LBFluid::number_stencil_nodes() {
         st.node[slot++] = static_cast<std::int32_t>(idx);
       }
   }
-#pragma omp parallel for schedule(static) num_threads(parts)
-  for (int t = 0; t < parts; ++t) {
-    int *count_of = offsets.data() + static_cast<std::ptrdiff_t>(t) * slots;
-    for (std::ptrdiff_t e = share(0, entries, t); e < share(0, entries, t + 1); ++e) {
-      st.slot[e] = mask[index[e]] != 0.f ? node_slot[index[e]] : slots;
-      if (st.slot[e] < slots)
-        ++count_of[st.slot[e]];
-    }
-  }
-  // where each slot's entries start, and each part's share of them
-  st.first.resize(static_cast<std::size_t>(slots) + 1);
-  int running = 0;
-  for (int sl = 0; sl < slots; ++sl) {
-    st.first[sl] = running;
-    for (int t = 0; t < parts; ++t) {
-      int &c = offsets[static_cast<std::ptrdiff_t>(t) * slots + sl];
-      int const n = c;
-      c = running;
-      running += n;
-    }
-  }
-  st.first[slots] = running;
-  st.entries.resize(static_cast<std::size_t>(running));
-#pragma omp parallel for schedule(static) num_threads(parts)
-  for (int t = 0; t < parts; ++t) {
-    int *fill = offsets.data() + static_cast<std::ptrdiff_t>(t) * slots;
-    for (std::ptrdiff_t e = share(0, entries, t); e < share(0, entries, t + 1); ++e)
-      if (st.slot[e] < slots)
-        st.entries[fill[st.slot[e]]++] = static_cast<int>(e);
-  }
-  parallel_for(slots, [&](int sl) { node_slot[st.node[sl]] = -1; });
+  parallel_for(static_cast<int>(entries),
+               [&](int e) { st.slot[e] = mask[index[e]] != 0.f ? node_slot[index[e]] : 0; });
   // where each node is in this rank's block, if it is there
   st.local.resize(static_cast<std::size_t>(slots));
-  parallel_for(slots, [&](int sl) {
-    std::int32_t const g = st.node[sl];
-    Vector3i const node(g % m_shape[0], g / m_shape[0] % m_shape[1], g / (m_shape[0] * m_shape[1]));
-    st.local[sl] = owns(node) ? static_cast<std::int32_t>(local_index(node)) : -1;
-  });
+  st.local[0] = -1;
+  parallel_for(slots - 1, [&](int s) { st.local[s + 1] = stencil_local_index(st.node[s + 1]); });
+  st.changed = 0;
 }
 
 void LBFluid::interpolate_velocities(std::vector<Vector3d> const &pos, bool half_force,
@@ -1036,10 +1045,8 @@ void LBFluid::interpolate_velocities(std::vector<Vector3d> const &pos, bool half
   build_stencils(pos);
   Stencils const &st = m_stencils;
   int const slots = static_cast<int>(st.node.size());
-  m_slot_inv_rho.resize(static_cast<std::size_t>(slots) + 1);
-  m_slot_u.resize(static_cast<std::size_t>(slots) + 1);
-  m_slot_inv_rho[slots] = 0.; // the slot of the boundary entries
-  m_slot_u[slots].setZero();
+  m_slot_inv_rho.resize(static_cast<std::size_t>(slots));
+  m_slot_u.resize(static_cast<std::size_t>(slots));
   Vector3d const half_ext = half_force ? Vector3d(0.5 * m_ext_force_lu) : Vector3d::Zero();
   double const to_lu = m_params.velocity_to_lu();
   // The touched nodes are sparse in the lattice, too sparse for the hardware
@@ -1049,7 +1056,7 @@ void LBFluid::interpolate_velocities(std::vector<Vector3d> const &pos, bool half
     if (s + ahead < slots && st.local[s + ahead] >= 0)
       for (int i = 0; i < Q; ++i)
         __builtin_prefetch(m_pop.data() + slot(i, st.local[s + ahead]));
-    if (st.local[s] < 0) { // another rank's node: it sends the values
+    if (st.local[s] < 0) { // slot 0, or another rank's node: it sends the values
       m_slot_inv_rho[s] = 0.;
       m_slot_u[s].setZero();
       return;
@@ -1097,43 +1104,43 @@ void LBFluid::spread_forces(std::vector<Vector3d> const &pos, std::vector<Vector
   m_particle_f_lu.resize(pos.size());
   parallel_for(n, [&](int p) { m_particle_f_lu[p] = forces[p] / (a * a * a) * to_lu; });
   int const slots = static_cast<int>(st.node.size());
-  std::ptrdiff_t const stride = m_block.size;
-  // Every node sums its contributions in particle order, whatever the number
-  // of threads. One thread does that by adding them in particle order, which
-  // reads the particles' data in order and the force field near the last
-  // write; several threads take one node each (no race), gathering from the
-  // particles.
-  if (!run_parallel(slots)) {
-    double *const force = m_force.data();
-    for (int p = 0; p < n; ++p)
-      for (int e = 8 * p; e < 8 * p + 8; ++e)
-        if (st.slot[e] < slots && st.local[st.slot[e]] >= 0) { // a fluid node of this rank
-          std::ptrdiff_t const idx = st.local[st.slot[e]];
-          double const w = st.weight[e];
-          double const *f = m_particle_f_lu[p].data();
-          // the same expressions as in the parallel loop below (the same
-          // contractions into fused multiply-adds)
-          force[idx] += w * f[0];
-          force[stride + idx] += w * f[1];
-          force[2 * stride + idx] += w * f[2];
-        }
-    m_force_active = true;
-    return;
-  }
-  parallel_for(slots, [&](int s) {
-    std::ptrdiff_t const idx = st.local[s];
-    if (idx < 0) // another rank's node
-      return;
-    double x = m_force[idx], y = m_force[stride + idx], z = m_force[2 * stride + idx];
-    for (int e = st.first[s]; e < st.first[s + 1]; ++e) {
-      int const entry = st.entries[e];
-      double const w = st.weight[entry];
-      double const *f = m_particle_f_lu[entry / 8].data();
-      x += w * f[0], y += w * f[1], z += w * f[2]; // as in the serial loop above
+  // Every node sums its contributions in particle order, from 0, whatever the
+  // number of threads: each thread takes a range of slots, goes through all
+  // entries in order and adds those of its slots. Then the sums are added to
+  // the force field, in the lattice order of the slots.
+  m_slot_f.assign(3 * static_cast<std::size_t>(slots), 0.);
+  double *slot_f = m_slot_f.data();
+  int const *slot_of = st.slot.data();
+  double const *weight = st.weight.data();
+  double const *f_lu = m_particle_f_lu.data()->data();
+  auto const add_range = [=](int lo, int hi) {
+    for (int e = 0; e < 8 * n; ++e) {
+      int const s = slot_of[e];
+      if (s < lo || s >= hi)
+        continue;
+      double const w = weight[e];
+      for (int k = 0; k < 3; ++k)
+        slot_f[3 * s + k] += w * f_lu[3 * (e / 8) + k];
     }
-    m_force[idx] = x;
-    m_force[stride + idx] = y;
-    m_force[2 * stride + idx] = z;
+  };
+  int const parts = run_parallel(slots) ? omp_get_max_threads() : 1;
+  if (parts == 1) {
+    add_range(0, slots);
+  } else {
+#pragma omp parallel for schedule(static) num_threads(parts)
+    for (int t = 0; t < parts; ++t)
+      add_range(static_cast<int>(static_cast<long long>(slots) * t / parts),
+                static_cast<int>(static_cast<long long>(slots) * (t + 1) / parts));
+  }
+  std::ptrdiff_t const stride = m_block.size;
+  double *const force = m_force.data();
+  std::int32_t const *local = st.local.data();
+  parallel_for(slots, [=](int s) {
+    std::ptrdiff_t const idx = local[s];
+    if (idx < 0) // slot 0, or another rank's node
+      return;
+    for (int k = 0; k < 3; ++k)
+      force[k * stride + idx] += slot_f[3 * s + k];
   });
   m_force_active = true;
 }

@@ -235,24 +235,30 @@ private:
   /// The coupling stencils of one set of positions: particle p touches lattice
   /// node index[8p + k] (in the whole lattice, x fastest) with weight[8p + k]
   /// (renormalised over the fluid nodes, 0 for a boundary node). The fluid
-  /// nodes touched are numbered by slot, in lattice order: slot[8p + k]
-  /// (node.size() for a boundary node), node[s] its lattice index, local[s]
-  /// its padded index on this rank (-1: another rank's), and the stencil
-  /// entries of slot s are entries[first[s] .. first[s + 1]), in particle order.
+  /// nodes touched are numbered by slot, from 1 on: slot[8p + k] (0 for a
+  /// boundary node), node[s] its lattice index, local[s] its padded index on
+  /// this rank (-1: another rank's, and for slot 0). The slots are in lattice
+  /// order after a full numbering; nodes that come later are appended, nodes
+  /// no longer touched keep theirs (see build_stencils()).
   struct Stencils {
-    std::vector<Vector3d> pos; ///< the positions they were built for
-    bool valid = false;        ///< index and weight are those of pos
-    bool valid_nodes = false;  ///< slot, node, first and entries are those of index
+    std::vector<Vector3d> pos;  ///< the positions they were built for
+    bool valid = false;         ///< index and weight are those of pos
+    bool valid_nodes = false;   ///< slot, node and local are those of index
+    std::ptrdiff_t changed = 0; ///< entries changed since the last full numbering
     std::vector<std::int32_t> index;
     std::vector<double> weight;
     std::vector<int> slot;
     std::vector<std::int32_t> node, local;
-    std::vector<int> first, entries;
   };
   /// Builds m_stencils for @p pos. @throws SimulationError as interpolate_velocities().
   void build_stencils(std::vector<Vector3d> const &pos);
-  /// Numbers the fluid nodes of m_stencils.index (slot, node, first, entries).
+  /// Numbers the fluid nodes of m_stencils.index anew (slot, node, local).
   void number_stencil_nodes();
+  /// Moves the entries whose node changed (m_new_index) to the slots of their
+  /// new nodes, appending slots for nodes not numbered yet.
+  void update_stencil_nodes();
+  /// The padded index on this rank of lattice node @p node (x fastest), or -1.
+  std::int32_t stencil_local_index(std::int32_t node) const;
 
   /// A bounce-back link: the fluid node pulls direction dir from a solid node
   /// (or its ghost image), see apply_boundary_links().
@@ -298,14 +304,14 @@ private:
   std::vector<double> m_link_sums; ///< per boundary and direction, reused every step
   Stencils m_stencils;
   std::vector<int>
-      m_node_slot; ///< per node of the lattice, its slot while stencils are built (lazily)
-  std::vector<int> m_part_offsets;       ///< per thread, its first slot while stencils are built
-  std::vector<int> m_slot_offsets;       ///< per thread and slot, its count, then fill position
+      m_node_slot; ///< per node of the lattice, its stencil slot or -1 (allocated lazily)
+  std::vector<int> m_part_offsets;       ///< per thread, its first slot while stencils are numbered
   std::vector<std::int32_t> m_new_index; ///< stencil nodes being built, compared with the last
   std::vector<double> m_stencil_total;   ///< per particle: fluid weight before renormalising
   std::vector<double> m_slot_inv_rho;    ///< per slot: 1/density (lattice units)
   std::vector<Vector3d> m_slot_u;        ///< per slot: velocity (physical units)
   std::vector<Vector3d> m_particle_f_lu; ///< per particle: force density to spread
+  std::vector<double> m_slot_f;          ///< per slot: the sum of its spread force densities
   Vector3d m_ext_force_lu = Vector3d::Zero();
   double m_gamma_shear = 0., m_gamma_bulk = 0., m_rho0_lu = 0.;
   long long m_steps = 0;

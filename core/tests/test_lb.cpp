@@ -8,6 +8,7 @@
 #include <cmath>
 #include <memory>
 #include <stdexcept>
+#include <vector>
 
 using namespace cellflow;
 using namespace cellflow::lb;
@@ -114,4 +115,41 @@ TEST(LBFluid, BoundaryNodesAndStabilityError) {
                std::invalid_argument);
   LBFluid fast(LBParameters(1.0, 0.1, 1.0, 1.5, -1., Vector3d(0.5, 0, 0)), Vector3d(4, 4, 4));
   EXPECT_THROW(fast.run(1000), SimulationError);
+}
+
+// The coupling keeps the numbering of the stencil nodes from step to step and
+// patches the entries of particles that crossed a lattice plane (new nodes get
+// slots at the end, old ones keep theirs). Interpolated velocities and spread
+// forces must not depend on that history: compare, bit for bit, with a fluid
+// that numbers every set of positions afresh. Rounds of small moves (some
+// into the wall) take the patched path, and their sum the full numbering.
+TEST(LBFluid, CouplingDoesNotDependOnTheNodeNumberingHistory) {
+  auto make = [] {
+    auto fluid = std::make_unique<LBFluid>(params(), Vector3d(12, 10, 8));
+    perturb(*fluid);
+    fluid->add_boundary(std::make_shared<shapes::Wall>(Vector3d(0, 0, 1), 1.0), Vector3d::Zero());
+    return fluid;
+  };
+  auto kept = make(), fresh = make();
+  std::vector<Vector3d> pos, forces, far;
+  for (int i = 0; i < 200; ++i) {
+    double const t = 0.37 * i;
+    pos.emplace_back(6. + 4. * std::sin(t), 5. + 4. * std::cos(1.3 * t),
+                     4. + 2.5 * std::sin(0.7 * t));
+    forces.emplace_back(std::sin(t), std::cos(t), 0.5);
+    far.emplace_back(0.5 + std::fmod(1.7 * i, 11.), 0.5 + std::fmod(2.3 * i, 9.), 6.5);
+  }
+  std::vector<Vector3d> u_kept, u_fresh;
+  for (int round = 0; round < 12; ++round) {
+    for (int i = round; i < 200; i += 20) // 10 particles move, across a plane
+      pos[i] += Vector3d(0.9, -0.6, round % 3 == 0 ? -1.1 : 0.4);
+    kept->interpolate_velocities(pos, false, u_kept, nullptr);
+    kept->spread_forces(pos, forces);
+    fresh->interpolate_velocities(far, false, u_fresh, nullptr); // other nodes first
+    fresh->interpolate_velocities(pos, false, u_fresh, nullptr);
+    fresh->spread_forces(pos, forces);
+    for (int i = 0; i < 200; ++i)
+      ASSERT_EQ(u_kept[i], u_fresh[i]) << "round " << round << ", particle " << i;
+    ASSERT_EQ(kept->raw_state().force, fresh->raw_state().force) << "round " << round;
+  }
 }
