@@ -650,7 +650,7 @@ void LBFluid::rebuild_boundaries() {
   // stencils at a block edge need the nodes beyond it
   Vector3i const &shape = m_shape;
   m_global_boundary.assign(static_cast<std::size_t>(shape.prod()), -1);
-  m_global_fluid.assign(m_global_boundary.size(), 1.f);
+  m_global_fluid.assign((m_global_boundary.size() + 63) / 64, ~std::uint64_t{0});
   if (!m_boundaries.empty())
     for (int z = 0; z < shape[2]; ++z)
       for (int y = 0; y < shape[1]; ++y)
@@ -661,7 +661,7 @@ void LBFluid::rebuild_boundaries() {
               std::size_t const at = x + static_cast<std::size_t>(shape[0]) *
                                              (y + static_cast<std::size_t>(shape[1]) * z);
               m_global_boundary[at] = static_cast<std::int16_t>(b);
-              m_global_fluid[at] = 0.f;
+              m_global_fluid[at / 64] &= ~(std::uint64_t{1} << at % 64);
               break;
             }
         }
@@ -745,18 +745,25 @@ Vector3d LBFluid::node_velocity(Vector3i const &node) const {
   return (j + 0.5 * node_force_lu(idx)) / rho / m_params.velocity_to_lu();
 }
 
-std::pair<double, Vector3d> LBFluid::moments(std::ptrdiff_t idx) const {
-  // The one density and momentum sum outside the kernel (node access, totals,
-  // coupling): the populations this node collides in the next step; the sums skip the
-  // zero components of c_i but keep the order of i (the rounding of sum n_i c_i)
-  Populations const n = gather(idx);
-  double rho = m_rho0_lu;
+namespace {
+/// The one density and momentum sum outside the kernel (node access, totals,
+/// coupling) of populations @p n (deviations from w_i rho0); the sums skip the
+/// zero components of c_i but keep the order of i (the rounding of sum n_i c_i).
+inline std::pair<double, Vector3d> sum_moments(double const *n, double rho0) {
+  double rho = rho0;
   for (int i = 0; i < Q; ++i)
     rho += n[i];
   Vector3d const j(n[1] - n[2] + n[7] - n[8] + n[9] - n[10] + n[11] - n[12] + n[13] - n[14],
                    n[3] - n[4] + n[7] - n[8] - n[9] + n[10] + n[15] - n[16] + n[17] - n[18],
                    n[5] - n[6] + n[11] - n[12] - n[13] + n[14] + n[15] - n[16] - n[17] + n[18]);
   return {rho, j};
+}
+} // namespace
+
+std::pair<double, Vector3d> LBFluid::moments(std::ptrdiff_t idx) const {
+  // the populations this node collides in the next step
+  Populations const n = gather(idx);
+  return sum_moments(n.data(), m_rho0_lu);
 }
 
 Populations LBFluid::node_populations(Vector3i const &node) const {
@@ -876,7 +883,7 @@ void LBFluid::build_stencils(std::vector<Vector3d> const &pos) {
   int const nx = m_shape[0], ny = m_shape[1], nz = m_shape[2];
   auto const sy = static_cast<std::int32_t>(nx);
   auto const sz = static_cast<std::int32_t>(nx) * ny;
-  float const *mask = m_global_fluid.data();
+  std::uint64_t const *fluid_bits = m_global_fluid.data();
   std::int32_t *index = m_new_index.data();
   double *weight = st.weight.data();
   double *total_out = m_stencil_total.data();
@@ -901,7 +908,8 @@ void LBFluid::build_stencils(std::vector<Vector3d> const &pos) {
     for (int k = 0; k < 8; ++k) {
       int const dx = k & 1, dy = (k >> 1) & 1, dz = (k >> 2) & 1;
       std::int32_t const idx = x[dx] + y[dy] + z[dz];
-      double const w = wx[dx] * wy[dy] * wz[dz] * mask[idx]; // 0 on a boundary node
+      double const w =
+          is_fluid_bit(fluid_bits, idx) ? wx[dx] * wy[dy] * wz[dz] : 0.; // 0 on a boundary node
       index[8 * p + k] = idx;
       weight[8 * p + k] = w;
       total += w;
@@ -924,7 +932,7 @@ void LBFluid::build_stencils(std::vector<Vector3d> const &pos) {
   // and give the changed entries the slots of their new nodes (new slots at
   // the end). Nodes no longer touched keep their slots (their moments are
   // computed, zeros are spread onto them); the results do not depend on the
-  // numbering. A full numbering restores the lattice order once the changed
+  // numbering. A full numbering restores the cache order once the changed
   // entries since the last one reach a quarter of the slots.
   if (st.valid_nodes && m_new_index.size() == st.index.size()) {
     std::int32_t const *old_index = st.index.data();
@@ -955,19 +963,20 @@ std::int32_t LBFluid::stencil_local_index(std::int32_t node) const {
 
 void LBFluid::update_stencil_nodes() {
   Stencils &st = m_stencils;
-  float const *mask = m_global_fluid.data();
+  std::uint64_t const *fluid_bits = m_global_fluid.data();
   for (std::size_t e = 0; e < st.index.size(); ++e) {
     std::int32_t const node = m_new_index[e];
     if (node == st.index[e])
       continue;
     st.index[e] = node;
     int &slot = m_node_slot[node];
-    if (mask[node] != 0.f && slot < 0) { // a node new to the stencils
+    bool const fluid = is_fluid_bit(fluid_bits, node);
+    if (fluid && slot < 0) { // a node new to the stencils
       slot = static_cast<int>(st.node.size());
       st.node.push_back(node);
       st.local.push_back(stencil_local_index(node));
     }
-    st.slot[e] = mask[node] != 0.f ? slot : 0;
+    st.slot[e] = fluid ? slot : 0;
   }
 }
 
@@ -975,9 +984,9 @@ void LBFluid::number_stencil_nodes() {
   Stencils &st = m_stencils;
   auto const entries = static_cast<std::ptrdiff_t>(st.index.size());
   std::int32_t const *index = st.index.data();
-  float const *mask = m_global_fluid.data();
+  std::uint64_t const *fluid_bits = m_global_fluid.data();
   if (m_node_slot.empty()) // allocated by the first coupled particle
-    m_node_slot.assign(m_global_fluid.size(), -1);
+    m_node_slot.assign(m_global_boundary.size(), -1);
   int *node_slot = m_node_slot.data();
   // forget the last numbering: its nodes, or all after the boundaries changed
   if (st.valid_nodes)
@@ -985,53 +994,24 @@ void LBFluid::number_stencil_nodes() {
                  [&](int s) { node_slot[st.node[s + 1]] = -1; });
   else
     std::fill(m_node_slot.begin(), m_node_slot.end(), -1);
-  // Number the touched fluid nodes in lattice order, so that their moments
-  // and forces are visited with the memory access pattern of the kernel:
-  // mark them (-2), sweep the marked range, then look the slots up. Slot 0
-  // stands for the boundary nodes (weight 0): its velocity, inverse density
-  // and force are 0. The work is cut into `parts` contiguous, ordered pieces
-  // of the marked lattice range; the numbering is that of one serial pass
-  // whatever the number of threads.
-  int const parts = run_parallel(entries / 8) ? omp_get_max_threads() : 1;
-  constexpr int touched = -2;
-  std::int32_t lo = std::numeric_limits<std::int32_t>::max(), hi = -1;
-#pragma omp parallel for schedule(static) reduction(min : lo) reduction(max : hi) num_threads(parts)
-  for (std::ptrdiff_t e = 0; e < entries; ++e)
-    if (mask[index[e]] != 0.) {
-#pragma omp atomic write
-      node_slot[index[e]] = touched; // the same value from every thread
-      lo = std::min(lo, index[e]);
-      hi = std::max(hi, index[e]);
+  // Number the touched fluid nodes in the order the particles first touch
+  // them: the nodes of one cell get neighbouring slots, so that the sums of
+  // its particles hit the cache. Slot 0 stands for the boundary nodes
+  // (weight 0): its velocity, inverse density and force are 0.
+  st.node.assign(1, -1);
+  for (std::ptrdiff_t e = 0; e < entries; ++e) {
+    std::int32_t const node = index[e];
+    if (!is_fluid_bit(fluid_bits, node)) {
+      st.slot[e] = 0;
+      continue;
     }
-  auto const share = [parts](std::ptrdiff_t begin, std::ptrdiff_t end, int k) {
-    return begin + (end - begin) * k / parts;
-  };
-  // count per part, then number from slot 1 on
-  std::vector<int> &first_slot = m_part_offsets;
-  first_slot.assign(static_cast<std::size_t>(parts) + 1, 1);
-#pragma omp parallel for schedule(static) num_threads(parts)
-  for (int t = 0; t < parts; ++t) {
-    int count = 0;
-    for (std::ptrdiff_t idx = share(lo, hi + 1, t); idx < share(lo, hi + 1, t + 1); ++idx)
-      count += node_slot[idx] == touched;
-    first_slot[t + 1] = count;
+    if (node_slot[node] < 0) {
+      node_slot[node] = static_cast<int>(st.node.size());
+      st.node.push_back(node);
+    }
+    st.slot[e] = node_slot[node];
   }
-  for (int t = 0; t < parts; ++t)
-    first_slot[t + 1] += first_slot[t];
-  int const slots = first_slot[parts];
-  st.node.resize(static_cast<std::size_t>(slots));
-  st.node[0] = -1;
-#pragma omp parallel for schedule(static) num_threads(parts)
-  for (int t = 0; t < parts; ++t) {
-    int slot = first_slot[t];
-    for (std::ptrdiff_t idx = share(lo, hi + 1, t); idx < share(lo, hi + 1, t + 1); ++idx)
-      if (node_slot[idx] == touched) {
-        node_slot[idx] = slot;
-        st.node[slot++] = static_cast<std::int32_t>(idx);
-      }
-  }
-  parallel_for(static_cast<int>(entries),
-               [&](int e) { st.slot[e] = mask[index[e]] != 0.f ? node_slot[index[e]] : 0; });
+  int const slots = static_cast<int>(st.node.size());
   // where each node is in this rank's block, if it is there
   st.local.resize(static_cast<std::size_t>(slots));
   st.local[0] = -1;
@@ -1045,45 +1025,59 @@ void LBFluid::interpolate_velocities(std::vector<Vector3d> const &pos, bool half
   build_stencils(pos);
   Stencils const &st = m_stencils;
   int const slots = static_cast<int>(st.node.size());
-  m_slot_inv_rho.resize(static_cast<std::size_t>(slots));
-  m_slot_u.resize(static_cast<std::size_t>(slots));
+  m_slot_values.resize(4 * static_cast<std::size_t>(slots));
+  double *values = m_slot_values.data();
   Vector3d const half_ext = half_force ? Vector3d(0.5 * m_ext_force_lu) : Vector3d::Zero();
   double const to_lu = m_params.velocity_to_lu();
+  // The populations each node collides next, through one pointer per
+  // direction (the layout is that of the whole loop), summed as in moments().
+  std::array<double const *, Q> n_of;
+  for (int i = 0; i < Q; ++i)
+    n_of[i] = m_pop.data() + slot(i, 0);
+  double const rho0 = m_rho0_lu;
+  std::int32_t const *local = st.local.data();
   // The touched nodes are sparse in the lattice, too sparse for the hardware
   // prefetcher: fetch the 19 populations of a node a few nodes ahead.
-  constexpr int ahead = 8;
+  constexpr int ahead = 16;
   parallel_for(slots, [&](int s) {
-    if (s + ahead < slots && st.local[s + ahead] >= 0)
+    if (s + ahead < slots && local[s + ahead] >= 0)
       for (int i = 0; i < Q; ++i)
-        __builtin_prefetch(m_pop.data() + slot(i, st.local[s + ahead]));
-    if (st.local[s] < 0) { // slot 0, or another rank's node: it sends the values
-      m_slot_inv_rho[s] = 0.;
-      m_slot_u[s].setZero();
+        __builtin_prefetch(n_of[i] + local[s + ahead]);
+    double *const out = values + 4 * s;
+    std::ptrdiff_t const idx = local[s];
+    if (idx < 0) { // slot 0, or another rank's node: it sends the values
+      out[0] = out[1] = out[2] = out[3] = 0.;
       return;
     }
-    auto const [rho, j] = moments(st.local[s]);
+    double n[Q];
+    for (int i = 0; i < Q; ++i)
+      n[i] = n_of[i][idx];
+    auto const [rho, j] = sum_moments(n, rho0);
     double const inv_rho = 1. / rho;
-    m_slot_inv_rho[s] = inv_rho;
-    m_slot_u[s] = (j + half_ext) * (inv_rho / to_lu);
+    Vector3d const u_node = (j + half_ext) * (inv_rho / to_lu);
+    out[0] = u_node[0], out[1] = u_node[1], out[2] = u_node[2], out[3] = inv_rho;
   });
   // every node's values from its owner (the others add zeros: exact), so
   // that every rank interpolates alike, and as one rank does
   auto const &comm = communication::Communicator::world();
-  comm.sum(m_slot_inv_rho.data(), static_cast<std::size_t>(slots));
-  comm.sum(m_slot_u.data()->data(), 3 * static_cast<std::size_t>(slots));
+  comm.sum(values, 4 * static_cast<std::size_t>(slots));
   int const n = static_cast<int>(pos.size());
   u.resize(pos.size());
   if (self_coefficient)
     self_coefficient->resize(pos.size());
+  int const *slot_of = st.slot.data();
+  double const *weight = st.weight.data();
   parallel_for(n, [&](int p) {
-    Vector3d v = Vector3d::Zero();
+    double v[4] = {0., 0., 0., 0.}; // lane 3 unused: the four lanes make one vector
     double self = 0.;
-    for (int k = 8 * p; k < 8 * p + 8; ++k) {
-      double const w = st.weight[k];
-      v += w * m_slot_u[st.slot[k]];
-      self += w * w * m_slot_inv_rho[st.slot[k]];
+    for (int e = 8 * p; e < 8 * p + 8; ++e) {
+      double const w = weight[e];
+      double const *node = values + 4 * slot_of[e];
+      for (int c = 0; c < 4; ++c)
+        v[c] += w * node[c];
+      self += w * w * node[3];
     }
-    u[p] = v;
+    u[p] = Vector3d(v[0], v[1], v[2]);
     if (self_coefficient) // rho_lu = rho a^3, the fluid mass of a node's cell
       (*self_coefficient)[p] = self;
   });
@@ -1107,20 +1101,24 @@ void LBFluid::spread_forces(std::vector<Vector3d> const &pos, std::vector<Vector
   // Every node sums its contributions in particle order, from 0, whatever the
   // number of threads: each thread takes a range of slots, goes through all
   // entries in order and adds those of its slots. Then the sums are added to
-  // the force field, in the lattice order of the slots.
-  m_slot_f.assign(3 * static_cast<std::size_t>(slots), 0.);
+  // the force field, slot by slot.
+  m_slot_f.assign(4 * static_cast<std::size_t>(slots), 0.); // x, y, z and a padding lane
   double *slot_f = m_slot_f.data();
   int const *slot_of = st.slot.data();
   double const *weight = st.weight.data();
   double const *f_lu = m_particle_f_lu.data()->data();
   auto const add_range = [=](int lo, int hi) {
-    for (int e = 0; e < 8 * n; ++e) {
-      int const s = slot_of[e];
-      if (s < lo || s >= hi)
-        continue;
-      double const w = weight[e];
-      for (int k = 0; k < 3; ++k)
-        slot_f[3 * s + k] += w * f_lu[3 * (e / 8) + k];
+    for (int p = 0; p < n; ++p) {
+      double const f[4] = {f_lu[3 * p], f_lu[3 * p + 1], f_lu[3 * p + 2], 0.};
+      for (int e = 8 * p; e < 8 * p + 8; ++e) {
+        int const s = slot_of[e];
+        if (s < lo || s >= hi)
+          continue;
+        double const w = weight[e];
+        double *const sum = slot_f + 4 * s;
+        for (int c = 0; c < 4; ++c)
+          sum[c] += w * f[c];
+      }
     }
   };
   int const parts = run_parallel(slots) ? omp_get_max_threads() : 1;
@@ -1135,12 +1133,16 @@ void LBFluid::spread_forces(std::vector<Vector3d> const &pos, std::vector<Vector
   std::ptrdiff_t const stride = m_block.size;
   double *const force = m_force.data();
   std::int32_t const *local = st.local.data();
+  constexpr int ahead = 8; // the nodes are scattered: fetch their forces early
   parallel_for(slots, [=](int s) {
+    if (s + ahead < slots && local[s + ahead] >= 0)
+      for (int k = 0; k < 3; ++k)
+        __builtin_prefetch(force + k * stride + local[s + ahead], 1);
     std::ptrdiff_t const idx = local[s];
     if (idx < 0) // slot 0, or another rank's node
       return;
     for (int k = 0; k < 3; ++k)
-      force[k * stride + idx] += slot_f[3 * s + k];
+      force[k * stride + idx] += slot_f[4 * s + k];
   });
   m_force_active = true;
 }
@@ -1182,7 +1184,7 @@ void LBFluid::set_raw_state(RawState const &state) {
 
 LBFluid::RawState LBFluid::lattice_state() const {
   auto const &comm = communication::Communicator::world();
-  auto const nodes = static_cast<std::ptrdiff_t>(m_global_fluid.size());
+  auto const nodes = static_cast<std::ptrdiff_t>(m_global_boundary.size());
   RawState state;
   state.populations.assign(Q * static_cast<std::size_t>(nodes), 0.);
   bool const force = comm.any(!m_force.empty());
@@ -1205,7 +1207,7 @@ LBFluid::RawState LBFluid::lattice_state() const {
 }
 
 void LBFluid::set_lattice_state(RawState const &state) {
-  auto const nodes = static_cast<std::ptrdiff_t>(m_global_fluid.size());
+  auto const nodes = static_cast<std::ptrdiff_t>(m_global_boundary.size());
   require(state.populations.size() == Q * static_cast<std::size_t>(nodes), "LBFluid", "populations",
           ("19 values per node of this lattice (" + std::to_string(Q * nodes) + ")").c_str(),
           state.populations.size());

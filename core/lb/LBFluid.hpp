@@ -237,9 +237,10 @@ private:
   /// (renormalised over the fluid nodes, 0 for a boundary node). The fluid
   /// nodes touched are numbered by slot, from 1 on: slot[8p + k] (0 for a
   /// boundary node), node[s] its lattice index, local[s] its padded index on
-  /// this rank (-1: another rank's, and for slot 0). The slots are in lattice
-  /// order after a full numbering; nodes that come later are appended, nodes
-  /// no longer touched keep theirs (see build_stencils()).
+  /// this rank (-1: another rank's, and for slot 0). A full numbering gives the
+  /// slots in the order the particles first touch their nodes; nodes touched
+  /// later are appended, nodes no longer touched keep theirs (see
+  /// build_stencils()).
   struct Stencils {
     std::vector<Vector3d> pos;  ///< the positions they were built for
     bool valid = false;         ///< index and weight are those of pos
@@ -297,7 +298,12 @@ private:
   std::vector<std::int16_t> m_boundary; ///< owning boundary per node, -1 for fluid
   /// owning boundary of every node of the whole lattice (x fastest), -1 for fluid
   std::vector<std::int16_t> m_global_boundary;
-  std::vector<float> m_global_fluid;            ///< the same as a factor: 1 fluid, 0 solid
+  /// the same as bits, 1 for a fluid node (node g is bit g % 64 of word g / 64):
+  /// small enough to stay in the cache while the coupling stencils are built
+  std::vector<std::uint64_t> m_global_fluid;
+  static bool is_fluid_bit(std::uint64_t const *bits, std::int32_t node) {
+    return (bits[node >> 6] >> (node & 63)) & 1;
+  }
   std::vector<double> m_halo_send, m_halo_recv; ///< transfer_layer() buffers
   std::vector<LBBoundary> m_boundaries;
   std::vector<Link> m_links;
@@ -305,13 +311,12 @@ private:
   Stencils m_stencils;
   std::vector<int>
       m_node_slot; ///< per node of the lattice, its stencil slot or -1 (allocated lazily)
-  std::vector<int> m_part_offsets;       ///< per thread, its first slot while stencils are numbered
   std::vector<std::int32_t> m_new_index; ///< stencil nodes being built, compared with the last
   std::vector<double> m_stencil_total;   ///< per particle: fluid weight before renormalising
-  std::vector<double> m_slot_inv_rho;    ///< per slot: 1/density (lattice units)
-  std::vector<Vector3d> m_slot_u;        ///< per slot: velocity (physical units)
+  /// per slot: velocity (physical units) and 1/density (lattice units)
+  aligned_vector<double> m_slot_values;
   std::vector<Vector3d> m_particle_f_lu; ///< per particle: force density to spread
-  std::vector<double> m_slot_f;          ///< per slot: the sum of its spread force densities
+  aligned_vector<double> m_slot_f;       ///< per slot: the sum of its spread force densities, and 0
   Vector3d m_ext_force_lu = Vector3d::Zero();
   double m_gamma_shear = 0., m_gamma_bulk = 0., m_rho0_lu = 0.;
   long long m_steps = 0;
