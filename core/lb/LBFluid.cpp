@@ -938,9 +938,15 @@ void LBFluid::build_stencils(std::vector<Vector3d> const &pos) {
     std::int32_t const *old_index = st.index.data();
     std::ptrdiff_t changed = 0;
     std::ptrdiff_t const count = static_cast<std::ptrdiff_t>(entries);
-#pragma omp parallel for simd reduction(+ : changed) if (run_parallel(count))
-    for (std::ptrdiff_t e = 0; e < count; ++e)
-      changed += index[e] != old_index[e];
+    if (run_parallel(count)) {
+#pragma omp parallel for simd reduction(+ : changed)
+      for (std::ptrdiff_t e = 0; e < count; ++e)
+        changed += index[e] != old_index[e];
+    } else { // no OpenMP region: even one of one thread costs a microsecond
+#pragma omp simd reduction(+ : changed)
+      for (std::ptrdiff_t e = 0; e < count; ++e)
+        changed += index[e] != old_index[e];
+    }
     if (st.changed + changed <= static_cast<std::ptrdiff_t>(st.node.size()) / 4) {
       if (changed > 0)
         update_stencil_nodes();
