@@ -27,7 +27,9 @@ template <typename T> struct CacheAlignedAllocator {
     if (bytes < 2 * huge_page_bytes)
       return static_cast<T *>(::operator new(bytes, alignment));
     void *const p = ::operator new(bytes, huge_alignment);
+#ifdef MADV_HUGEPAGE
     ::madvise(p, bytes, MADV_HUGEPAGE); // a hint: failure leaves 4 KiB pages
+#endif
     return static_cast<T *>(p);
   }
   void deallocate(T *p, std::size_t n) noexcept {
@@ -36,8 +38,12 @@ template <typename T> struct CacheAlignedAllocator {
     else
       ::operator delete(p, huge_alignment);
   }
-  template <typename U> bool operator==(CacheAlignedAllocator<U> const &) const { return true; }
-  template <typename U> bool operator!=(CacheAlignedAllocator<U> const &) const { return false; }
+  template <typename U> bool operator==(CacheAlignedAllocator<U> const &) const {
+    return true;
+  }
+  template <typename U> bool operator!=(CacheAlignedAllocator<U> const &) const {
+    return false;
+  }
 };
 
 template <typename T> using aligned_vector = std::vector<T, CacheAlignedAllocator<T>>;
