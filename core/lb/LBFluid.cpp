@@ -26,6 +26,7 @@ namespace {
 
 /// ESPResSo rejects boundary velocities above this (lattice units).
 constexpr double max_wall_velocity_lu = 0.2;
+constexpr double infinity = std::numeric_limits<double>::infinity();
 
 int box_nodes(double box, double agrid, char const *axis) {
   double const ratio = box / agrid;
@@ -251,9 +252,8 @@ template <bool ForceField, bool Prefetch> bool LBFluid::stream_collide() {
     double *p16 = slots[16] + begin;
     double *p17 = slots[17] + begin;
     double *p18 = slots[18] + begin;
-    // the update of node x, with its terms of the stability watch
-    auto const node = [&](std::ptrdiff_t const x, double &u2, double &r)
-        __attribute__((always_inline)) {
+    // the update of node x, with its flag of the stability watch
+    auto const node = [&](std::ptrdiff_t const x, double &bad) __attribute__((always_inline)) {
       double const n0 = p0[x], n1 = p1[x], n2 = p2[x], n3 = p3[x], n4 = p4[x], n5 = p5[x],
                    n6 = p6[x], n7 = p7[x], n8 = p8[x], n9 = p9[x], n10 = p10[x], n11 = p11[x],
                    n12 = p12[x], n13 = p13[x], n14 = p14[x], n15 = p15[x], n16 = p16[x],
@@ -337,12 +337,14 @@ template <bool ForceField, bool Prefetch> bool LBFluid::stream_collide() {
       p15[x] = mask * (e15 - o15);
       p18[x] = mask * (e17 + o17);
       p17[x] = mask * (e17 - o17);
-      u2 = mask * (ux * ux + uy * uy + uz * uz);
-      r = mask * rho;
+      // 1 on a fluid node outside the limits of check_stability(): a speed
+      // above the limit or a density that is not positive and finite (NaN
+      // fails every comparison)
+      double const u2 = ux * ux + uy * uy + uz * uz;
+      bad = u2 <= vmax2 && rho > 0. && rho < infinity ? 0. : mask;
     };
-    // stability watch, as reductions that vectorise: the largest speed on a
-    // fluid node, and a sum of densities that any NaN/inf poisons
-    double u2_max = 0., rho_sum = 0.;
+    // stability watch, as a sum that vectorises: the number of flagged nodes
+    double bad_sum = 0.;
     std::ptrdiff_t x0 = 0;
     if constexpr (Prefetch) {
       // Blocks of one cache line per stream, each prefetching the lines
@@ -355,7 +357,7 @@ template <bool ForceField, bool Prefetch> bool LBFluid::stream_collide() {
         (__builtin_prefetch(p + at, 1, 3), ...);
       };
       // the watch per lane, reduced once after the blocks
-      double lane_u2[block_nodes] = {}, lane_rho[block_nodes] = {};
+      double lane_bad[block_nodes] = {};
       for (; x0 + block_nodes <= count; x0 += block_nodes) {
         std::ptrdiff_t const ahead = x0 + prefetch_nodes;
         prefetch(ahead, p0, p1, p2, p3, p4, p5, p6, p7, p8, p9, p10, p11, p12, p13, p14, p15, p16,
@@ -365,25 +367,21 @@ template <bool ForceField, bool Prefetch> bool LBFluid::stream_collide() {
           prefetch(ahead, fx, fy, fz);
 #pragma omp simd
         for (std::ptrdiff_t l = 0; l < block_nodes; ++l) {
-          double u2, r;
-          node(x0 + l, u2, r);
-          lane_u2[l] = std::max(lane_u2[l], u2);
-          lane_rho[l] += r;
+          double bad;
+          node(x0 + l, bad);
+          lane_bad[l] += bad;
         }
       }
-      for (std::ptrdiff_t l = 0; l < block_nodes; ++l) {
-        u2_max = std::max(u2_max, lane_u2[l]);
-        rho_sum += lane_rho[l];
-      }
+      for (std::ptrdiff_t l = 0; l < block_nodes; ++l)
+        bad_sum += lane_bad[l];
     }
-#pragma omp simd reduction(max : u2_max) reduction(+ : rho_sum)
+#pragma omp simd reduction(+ : bad_sum)
     for (std::ptrdiff_t x = x0; x < count; ++x) {
-      double u2, r;
-      node(x, u2, r);
-      u2_max = std::max(u2_max, u2);
-      rho_sum += r;
+      double bad;
+      node(x, bad);
+      bad_sum += bad;
     }
-    return static_cast<int>(!(u2_max <= vmax2) || !std::isfinite(rho_sum));
+    return static_cast<int>(bad_sum > 0.);
   };
 
   // one work item: a contiguous run of one z plane
@@ -443,7 +441,7 @@ void LBFluid::check_stability() const {
           continue;
         auto const [rho, j] = moments(idx); // the state after the step
         double const u = j.norm() / rho;
-        if (!(u <= m_params.max_lattice_velocity && rho > 0.)) {
+        if (!(u <= m_params.max_lattice_velocity && rho > 0. && rho < infinity)) {
           std::ostringstream msg;
           msg << "LBFluid: the fluid became unstable at LB step " << m_steps << ", node ("
               << node[0] << ", " << node[1] << ", " << node[2] << "): density " << rho
@@ -464,9 +462,12 @@ void LBFluid::check_stability() const {
   int const best_low = comm.min(high == best_high ? low : std::numeric_limits<int>::max());
   bool const earliest = !message.empty() && high == best_high && low == best_low;
   int const owner = comm.min(earliest ? comm.rank() : comm.size());
-  if (owner == comm.size())
-    throw SimulationError("LBFluid: the fluid became unstable at LB step " +
-                          std::to_string(m_steps));
+  if (owner == comm.size()) // flagged in the collision, gone after the streaming
+    throw SimulationError(
+        "LBFluid: the fluid became unstable at LB step " + std::to_string(m_steps) +
+        ": a fluid node collided with a density that is not positive, or a speed above "
+        "max_lattice_velocity, though no node of the state after the step shows it. Reduce the "
+        "forcing or the wall velocity, or refine tau.");
   throw SimulationError(comm.broadcast(message, owner));
 }
 

@@ -6,8 +6,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 using namespace cellflow;
@@ -151,5 +153,36 @@ TEST(LBFluid, CouplingDoesNotDependOnTheNodeNumberingHistory) {
     for (int i = 0; i < 200; ++i)
       ASSERT_EQ(u_kept[i], u_fresh[i]) << "round " << round << ", particle " << i;
     ASSERT_EQ(kept->raw_state().force, fresh->raw_state().force) << "round " << round;
+  }
+}
+
+// The kernel's watch flags a node that collides with a density that is not
+// positive and finite, as check_stability() does, even where the speed is 0
+// or NaN (rho = 0, j = 0 gives u = NaN, which a maximum of the speeds would
+// drop). A zero or infinite density spreads NaN/inf, and the error names a
+// node; a negative one at rest streams into positive densities, and the
+// error names the step alone.
+TEST(LBFluid, NonPositiveDensityIsFlaggedInTheStepThatCollidesIt) {
+  double const rho0 = 1.025;
+  for (double rest_dev : {-rho0, -2. * rho0, std::numeric_limits<double>::infinity()}) {
+    bool const names_node = rest_dev != -2. * rho0;
+    LBFluid fluid(params(), Vector3d(4, 4, 4));
+    fluid.run(3);
+    auto state = fluid.lattice_state();
+    long long const nodes = 4 * 4 * 4, node = 1 + 4 * (2 + 4 * 3); // (1, 2, 3)
+    // the deviation n_0 - w_0 rho_0 of the rest population: density rho_0 +
+    // rest_dev (exactly 0, -rho_0, inf), at rest
+    for (int i = 0; i < d3q19::Q; ++i)
+      state.populations[i * nodes + node] = i == 0 ? rest_dev : 0.;
+    fluid.set_lattice_state(state);
+    try {
+      fluid.run(1);
+      ADD_FAILURE() << "density " << rho0 + rest_dev << " not flagged";
+    } catch (SimulationError const &e) {
+      std::string const what = e.what();
+      EXPECT_NE(what.find(names_node ? "step 4, node (" : "step 4: a fluid node collided"),
+                std::string::npos)
+          << "density " << rho0 + rest_dev << ": " << what;
+    }
   }
 }
