@@ -38,7 +38,11 @@ target_compile_options(cellflow_warnings INTERFACE -Wall -Wextra -Wpedantic
   # ISO mode (-std=c++17) would switch off FMA contraction, which the LB kernel relies on
   -ffp-contract=fast
   # nothing reads errno: without this, sqrt() is a call that keeps loops from vectorising
-  -fno-math-errno)
+  -fno-math-errno
+  # nothing reads the floating-point exception flags (NaN and inf are checked as
+  # values): GCC may then compute arithmetic whose result a select drops, which
+  # the membrane loops need to vectorise. It changes no value; clang's default.
+  -fno-trapping-math)
 if(CELLFLOW_NATIVE)
   target_compile_options(cellflow_warnings INTERFACE -march=native)
 endif()

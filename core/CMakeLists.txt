@@ -17,12 +17,6 @@ add_library(cellflow_core STATIC
 target_include_directories(cellflow_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(cellflow_core PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX PRIVATE cellflow_warnings)
 # MPI is linked, but its headers stay in communication/Communicator.cpp
-# The membrane edge loop computes every term on every lane and selects. GCC only
-# vectorises that when it may compute arithmetic whose result a select drops,
-# i.e. without -ftrapping-math (nothing reads the FP exception flags; clang's
-# default). Values are unchanged by the flag itself.
-set_source_files_properties(bonded_interactions/OifLocalForces.cpp PROPERTIES
-                            COMPILE_OPTIONS -fno-trapping-math)
 target_link_libraries(cellflow_core PRIVATE MPI::MPI_CXX)
 
 # VTK and HDF5 are heavy: their own target, nothing else sees their headers.

@@ -67,8 +67,8 @@ template <bool Visc> void add_edge_forces(OifLocalForces const &moduli, CellView
     oif::Edge const *batch = edges.data() + k0;
     // Every term is computed on every lane and switched off by a select on a
     // lane's own value: GCC vectorises no select on a loop-invariant flag,
-    // and a select around arithmetic only without -ftrapping-math (set for
-    // this file in core/CMakeLists.txt).
+    // and a select around arithmetic only without -ftrapping-math (see
+    // CMakeLists.txt).
 #pragma omp simd
     for (int j = 0; j < m; ++j) {
       oif::Edge const e = batch[j];
