@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numeric>
 #include <sstream>
 #include <type_traits>
 #include <utility>
@@ -982,6 +983,7 @@ void LBFluid::update_stencil_nodes() {
       slot = static_cast<int>(st.node.size());
       st.node.push_back(node);
       st.local.push_back(stencil_local_index(node));
+      st.by_node.push_back(slot);
     }
     st.slot[e] = fluid ? slot : 0;
   }
@@ -1023,6 +1025,10 @@ void LBFluid::number_stencil_nodes() {
   st.local.resize(static_cast<std::size_t>(slots));
   st.local[0] = -1;
   parallel_for(slots - 1, [&](int s) { st.local[s + 1] = stencil_local_index(st.node[s + 1]); });
+  st.by_node.resize(static_cast<std::size_t>(slots));
+  std::iota(st.by_node.begin(), st.by_node.end(), 0);
+  std::sort(st.by_node.begin(), st.by_node.end(),
+            [local = st.local.data()](int a, int b) { return local[a] < local[b]; });
   st.changed = 0;
 }
 
@@ -1043,13 +1049,16 @@ void LBFluid::interpolate_velocities(std::vector<Vector3d> const &pos, bool half
     n_of[i] = m_pop.data() + slot(i, 0);
   double const rho0 = m_rho0_lu;
   std::int32_t const *local = st.local.data();
-  // The touched nodes are sparse in the lattice, too sparse for the hardware
-  // prefetcher: fetch the 19 populations of a node a few nodes ahead.
+  int const *by_node = st.by_node.data();
+  // The nodes in lattice order (a cache line of populations serves the nodes
+  // of a row); still sparse for the hardware prefetcher: fetch the 19
+  // populations of a node a few nodes ahead.
   constexpr int ahead = 16;
-  parallel_for(slots, [&](int s) {
-    if (s + ahead < slots && local[s + ahead] >= 0)
+  parallel_for(slots, [&](int k) {
+    if (k + ahead < slots && local[by_node[k + ahead]] >= 0)
       for (int i = 0; i < Q; ++i)
-        __builtin_prefetch(n_of[i] + local[s + ahead]);
+        __builtin_prefetch(n_of[i] + local[by_node[k + ahead]]);
+    int const s = by_node[k];
     double *const out = values + 4 * s;
     std::ptrdiff_t const idx = local[s];
     if (idx < 0) { // slot 0, or another rank's node: it sends the values
@@ -1140,16 +1149,18 @@ void LBFluid::spread_forces(std::vector<Vector3d> const &pos, std::vector<Vector
   std::ptrdiff_t const stride = m_block.size;
   double *const force = m_force.data();
   std::int32_t const *local = st.local.data();
-  constexpr int ahead = 8; // the nodes are scattered: fetch their forces early
-  parallel_for(slots, [=](int s) {
-    if (s + ahead < slots && local[s + ahead] >= 0)
-      for (int k = 0; k < 3; ++k)
-        __builtin_prefetch(force + k * stride + local[s + ahead], 1);
+  int const *by_node = st.by_node.data();
+  constexpr int ahead = 8; // the nodes are sparse: fetch their forces early
+  parallel_for(slots, [=](int k) {
+    if (k + ahead < slots && local[by_node[k + ahead]] >= 0)
+      for (int c = 0; c < 3; ++c)
+        __builtin_prefetch(force + c * stride + local[by_node[k + ahead]], 1);
+    int const s = by_node[k];
     std::ptrdiff_t const idx = local[s];
     if (idx < 0) // slot 0, or another rank's node
       return;
-    for (int k = 0; k < 3; ++k)
-      force[k * stride + idx] += slot_f[4 * s + k];
+    for (int c = 0; c < 3; ++c)
+      force[c * stride + idx] += slot_f[4 * s + c];
   });
   m_force_active = true;
 }

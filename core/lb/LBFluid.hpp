@@ -250,6 +250,10 @@ private:
     std::vector<double> weight;
     std::vector<int> slot;
     std::vector<std::int32_t> node, local;
+    /// The slots in the order of their nodes in this rank's block (those of
+    /// other ranks and slot 0 first; slots appended since the last full
+    /// numbering at the end), for the passes that read or write the lattice.
+    std::vector<int> by_node;
   };
   /// Builds m_stencils for @p pos. @throws SimulationError as interpolate_velocities().
   void build_stencils(std::vector<Vector3d> const &pos);
