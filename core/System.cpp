@@ -118,8 +118,7 @@ std::vector<Vector3d> System::cell_elastic_forces(int id) const {
   auto const view = cell_view(id);
   std::vector<Vector3d> forces(view.mesh.n_nodes(), Vector3d::Zero());
   bonded::CellView const local{view.mesh, view.reference, view.pos, view.vel, forces.data()};
-  for (auto const &ia : cell(id).type->interactions())
-    bonded::add_forces(ia, local);
+  bonded::add_forces(cell(id).type->interactions(), local);
   return forces;
 }
 
@@ -187,9 +186,7 @@ void System::force_calc(long long step, bool spread_to_fluid) {
   p.force = p.ext_force;
   // Each cell writes the forces of its own nodes only.
   auto const membrane = [&](int id) {
-    auto const view = cell_view(id);
-    for (auto const &ia : m_cells[id].type->interactions())
-      bonded::add_forces(ia, view);
+    bonded::add_forces(m_cells[id].type->interactions(), cell_view(id));
   };
   int const cells = n_cells();
   if (cells > 1 && omp_get_max_threads() > 1) {

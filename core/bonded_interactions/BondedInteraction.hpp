@@ -1,12 +1,15 @@
 /// @file The registry of membrane force terms. Adding one: a header with a
-/// struct that has add_forces(CellView) and energy(CellView), and its name in
-/// this list; dispatch is std::visit, so nothing else changes.
+/// struct that has add_forces(CellView), add_forces(CellView, TriangleSums &)
+/// (its forces, with its triangle terms left to a shared pass) and
+/// energy(CellView), and its name in this list; dispatch is std::visit, so
+/// nothing else changes.
 #pragma once
 
 #include "bonded_interactions/OifGlobalForces.hpp"
 #include "bonded_interactions/OifLocalForces.hpp"
 
 #include <variant>
+#include <vector>
 
 namespace cellflow::bonded {
 
@@ -14,6 +17,15 @@ using BondedInteraction = std::variant<OifLocalForces, OifGlobalForces>;
 
 inline void add_forces(BondedInteraction const &ia, CellView const &cell) {
   std::visit([&](auto const &term) { term.add_forces(cell); }, ia);
+}
+
+/// The forces of all @p terms (a cell type's) on one cell. Their triangle
+/// terms (local area, global area, volume) share one pass over the triangles.
+inline void add_forces(std::vector<BondedInteraction> const &terms, CellView const &cell) {
+  TriangleSums triangles;
+  for (auto const &ia : terms)
+    std::visit([&](auto const &term) { term.add_forces(cell, triangles); }, ia);
+  triangles.apply(cell);
 }
 
 inline double energy(BondedInteraction const &ia, CellView const &cell) {

@@ -30,7 +30,7 @@ SurfaceVolume surface_volume(CellView const &cell) {
   return {surface, volume};
 }
 
-void OifGlobalForces::add_forces(CellView const &cell) const {
+void OifGlobalForces::add_forces(CellView const &cell, TriangleSums &triangles) const {
   if (kag == 0. && kv == 0.)
     return;
   auto const sv = surface_volume(cell);
@@ -38,13 +38,18 @@ void OifGlobalForces::add_forces(CellView const &cell) const {
   double const volume_strain = (sv.volume - cell.reference.volume) / cell.reference.volume;
   // global area: kag A_t strain m_j / sum |m|^2, or -(kag/2) strain dA_t/dP_j;
   // volume: kv strain A_t n_in / 3 with n_in = -N / (2 A_t)
-  double const kag_ = kag, beta = -kv * volume_strain / 6.;
+  TriangleTerms &terms = triangles.of(area_forces);
   if (area_forces == AreaForces::espresso)
-    add_triangle_forces<AreaForces::espresso>(
-        cell, [=](double area, int) { return kag_ * area * area_strain; }, beta);
+    terms.per_area += kag * area_strain;
   else
-    add_triangle_forces<AreaForces::gradient>(
-        cell, [=](double, int) { return -0.5 * kag_ * area_strain; }, beta);
+    terms.constant += -0.5 * kag * area_strain;
+  terms.beta += -kv * volume_strain / 6.;
+}
+
+void OifGlobalForces::add_forces(CellView const &cell) const {
+  TriangleSums triangles;
+  add_forces(cell, triangles);
+  triangles.apply(cell);
 }
 
 double OifGlobalForces::energy(CellView const &cell) const {

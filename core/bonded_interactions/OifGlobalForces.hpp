@@ -16,6 +16,7 @@
 
 #include "bonded_interactions/AreaForces.hpp"
 #include "bonded_interactions/CellView.hpp"
+#include "bonded_interactions/kernels.hpp"
 
 namespace cellflow::bonded {
 
@@ -24,6 +25,8 @@ struct OifGlobalForces {
   OifGlobalForces(double kag, double kv, AreaForces area_forces = AreaForces::espresso);
 
   void add_forces(CellView const &cell) const;
+  /// Adds the terms to @p triangles, for a pass shared with other terms.
+  void add_forces(CellView const &cell, TriangleSums &triangles) const;
   /// kv (V - V0)^2/(2 V0) plus kag (S - S0)^2/(4 S0), the global area's
   /// potential, with AreaForces::gradient, or kag (S - S0)^2/(2 S0) for
   /// monitoring with ESPResSo's force, which has none.

@@ -121,25 +121,22 @@ template <bool Visc> void add_edge_forces(OifLocalForces const &moduli, CellView
 }
 } // namespace
 
-void OifLocalForces::add_forces(CellView const &cell) const {
-  auto const &ref = cell.reference;
+void OifLocalForces::add_forces(CellView const &cell, TriangleSums &triangles) const {
   if (ks > 0. || kslin > 0. || kb > 0. || kvisc > 0.) {
     if (kvisc > 0.)
       add_edge_forces<true>(*this, cell);
     else
       add_edge_forces<false>(*this, cell);
   }
-  if (kal > 0.) {
-    // Equivalent to ESPResSo's three visits per triangle with a factor 1/3 each.
-    double const *a0 = ref.triangle_area.data();
-    double const kal_ = kal;
-    if (area_forces == AreaForces::espresso)
-      add_triangle_forces<AreaForces::espresso>(
-          cell, [=](double area, int t) { return kal_ * (area - a0[t]); }, 0.);
-    else
-      add_triangle_forces<AreaForces::gradient>(
-          cell, [=](double area, int t) { return -0.5 * kal_ * (area - a0[t]) / a0[t]; }, 0.);
-  }
+  // ESPResSo's three visits per triangle with a factor 1/3 each, in one
+  if (kal > 0.)
+    triangles.of(area_forces).local += area_forces == AreaForces::espresso ? kal : -0.5 * kal;
+}
+
+void OifLocalForces::add_forces(CellView const &cell) const {
+  TriangleSums triangles;
+  add_forces(cell, triangles);
+  triangles.apply(cell);
 }
 
 double OifLocalForces::energy(CellView const &cell) const {

@@ -24,6 +24,7 @@
 
 #include "bonded_interactions/AreaForces.hpp"
 #include "bonded_interactions/CellView.hpp"
+#include "bonded_interactions/kernels.hpp"
 
 #include <cmath>
 
@@ -36,6 +37,9 @@ struct OifLocalForces {
                  AreaForces area_forces = AreaForces::espresso);
 
   void add_forces(CellView const &cell) const;
+  /// The forces of the edges (stretching, bending, viscosity), with the local
+  /// area term added to @p triangles for a pass shared with other terms.
+  void add_forces(CellView const &cell, TriangleSums &triangles) const;
   /// Energy of the conservative terms (stretching, bending) plus the local
   /// area's: kal sum (A - A0)^2/(4 A0), its potential, with AreaForces::gradient;
   /// with ESPResSo's force, which has none, kal sum (A - A0)^2/(2 A0) for

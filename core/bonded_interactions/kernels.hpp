@@ -86,4 +86,40 @@ void add_triangle_forces(CellView const &cell, Alpha alpha, double beta) {
   }
 }
 
+/// The triangle terms of a cell (local area, global area, volume) as the
+/// alpha(A, t) and beta of add_triangle_forces(), summed over the interactions
+/// of its type, so that one pass over the triangles applies them all:
+///   espresso: alpha(A, t) = per_area A + local (A - A0_t),
+///   gradient: alpha(A, t) = constant + local (A - A0_t) / A0_t.
+struct TriangleTerms {
+  double per_area = 0., local = 0., constant = 0., beta = 0.;
+  bool active = false; ///< a term was added
+};
+
+/// The triangle terms of a cell for each area form (a cell type normally uses one).
+struct TriangleSums {
+  TriangleTerms espresso, gradient;
+  TriangleTerms &of(AreaForces form) {
+    TriangleTerms &terms = form == AreaForces::espresso ? espresso : gradient;
+    terms.active = true;
+    return terms;
+  }
+  /// One pass over the triangles for each form with terms.
+  void apply(CellView const &cell) const {
+    double const *a0 = cell.reference.triangle_area.data();
+    if (espresso.active) {
+      double const per_area = espresso.per_area, local = espresso.local;
+      add_triangle_forces<AreaForces::espresso>(
+          cell, [=](double area, int t) { return per_area * area + local * (area - a0[t]); },
+          espresso.beta);
+    }
+    if (gradient.active) {
+      double const constant = gradient.constant, local = gradient.local;
+      add_triangle_forces<AreaForces::gradient>(
+          cell, [=](double area, int t) { return constant + local * (area - a0[t]) / a0[t]; },
+          gradient.beta);
+    }
+  }
+};
+
 } // namespace cellflow::bonded

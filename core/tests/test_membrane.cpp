@@ -221,3 +221,67 @@ TEST(OifLocalForces, MembraneViscosityDampsRelativeMotion) {
   // b is pulled back by all its edges
   EXPECT_LT(f[e.b].dot(cell.vel[e.b]), 0.);
 }
+
+// A cell type's terms share one pass over the triangles (TriangleSums). With
+// the gradient form every term is conservative: the shared forces must be
+// -grad of the summed energy (central differences, h = 1e-6: error ~1e-9, as
+// in the tests above). With ESPResSo's form, and for a type that mixes the
+// forms (two passes), they must be the sum of the terms' own forces to
+// round-off (the shared pass adds the coefficients before it multiplies).
+TEST(BondedInteractions, SharedTrianglePassIsTheSumOfTheTerms) {
+  using Form = AreaForces;
+  auto const forces = [](Deformed &cell, std::vector<BondedInteraction> const &terms) {
+    std::fill(cell.force.begin(), cell.force.end(), Vector3d::Zero());
+    add_forces(terms, cell.view());
+    return cell.force;
+  };
+  {
+    Deformed cell(0.05);
+    std::vector<BondedInteraction> const terms{
+        OifLocalForces(1.0, 0., 0.3, 0.7, 0., Form::gradient),
+        OifGlobalForces(2.0, 5.0, Form::gradient)};
+    auto const f = forces(cell, terms);
+    auto const total_energy = [&] {
+      double e = 0.;
+      for (auto const &ia : terms)
+        e += energy(ia, cell.view());
+      return e;
+    };
+    double const h = 1e-6;
+    double fmax = 0., err = 0.;
+    for (std::size_t i = 0; i < cell.pos.size(); ++i)
+      for (int d = 0; d < 3; ++d) {
+        double const x0 = cell.pos[i][d];
+        cell.pos[i][d] = x0 + h;
+        double const ep = total_energy();
+        cell.pos[i][d] = x0 - h;
+        double const em = total_energy();
+        cell.pos[i][d] = x0;
+        err = std::max(err, std::abs(f[i][d] + (ep - em) / (2. * h)));
+        fmax = std::max(fmax, std::abs(f[i][d]));
+      }
+    ASSERT_GT(fmax, 1e-3) << "the test needs non-zero forces";
+    EXPECT_LT(err / fmax, 1e-6);
+  }
+  for (auto [local_form, global_form] :
+       {std::pair{Form::espresso, Form::espresso}, std::pair{Form::espresso, Form::gradient}}) {
+    Deformed cell(0.05);
+    std::vector<BondedInteraction> const terms{OifLocalForces(1.0, 0., 0.3, 0.7, 0.2, local_form),
+                                               OifGlobalForces(2.0, 5.0, global_form)};
+    std::vector<Vector3d> separate(cell.pos.size(), Vector3d::Zero());
+    for (auto const &ia : terms) {
+      auto const f = cell.forces(ia);
+      for (std::size_t i = 0; i < f.size(); ++i)
+        separate[i] += f[i];
+    }
+    auto const shared = forces(cell, terms);
+    double fmax = 0., err = 0.;
+    for (std::size_t i = 0; i < separate.size(); ++i) {
+      fmax = std::max(fmax, separate[i].cwiseAbs().maxCoeff());
+      err = std::max(err, (shared[i] - separate[i]).cwiseAbs().maxCoeff());
+    }
+    ASSERT_GT(fmax, 1e-3) << "the test needs non-zero forces";
+    EXPECT_LT(err, 1e-13 * fmax) << "forms " << static_cast<int>(local_form) << ", "
+                                 << static_cast<int>(global_form);
+  }
+}
