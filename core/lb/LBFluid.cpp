@@ -25,6 +25,10 @@ using d3q19::w;
 
 namespace {
 
+/// Four doubles as one vector register (GCC's vector extension): the rows of
+/// the coupling's slot arrays (32-byte aligned: cache-aligned arrays, rows of 4).
+typedef double Row4 __attribute__((vector_size(32)));
+
 /// ESPResSo rejects boundary velocities above this (lattice units).
 constexpr double max_wall_velocity_lu = 0.2;
 constexpr double infinity = std::numeric_limits<double>::infinity();
@@ -1084,13 +1088,12 @@ void LBFluid::interpolate_velocities(std::vector<Vector3d> const &pos, bool half
   int const *slot_of = st.slot.data();
   double const *weight = st.weight.data();
   parallel_for(n, [&](int p) {
-    double v[4] = {0., 0., 0., 0.}; // lane 3 unused: the four lanes make one vector
+    Row4 v = {0., 0., 0., 0.}; // lane 3 unused: the four lanes make one vector
     double self = 0.;
     for (int e = 8 * p; e < 8 * p + 8; ++e) {
       double const w = weight[e];
-      double const *node = values + 4 * slot_of[e];
-      for (int c = 0; c < 4; ++c)
-        v[c] += w * node[c];
+      Row4 const node = *reinterpret_cast<Row4 const *>(values + 4 * slot_of[e]);
+      v += w * node;
       self += w * w * node[3];
     }
     u[p] = Vector3d(v[0], v[1], v[2]);
@@ -1125,15 +1128,13 @@ void LBFluid::spread_forces(std::vector<Vector3d> const &pos, std::vector<Vector
   double const *f_lu = m_particle_f_lu.data()->data();
   auto const add_range = [=](int lo, int hi) {
     for (int p = 0; p < n; ++p) {
-      double const f[4] = {f_lu[3 * p], f_lu[3 * p + 1], f_lu[3 * p + 2], 0.};
+      Row4 const f = {f_lu[3 * p], f_lu[3 * p + 1], f_lu[3 * p + 2], 0.};
       for (int e = 8 * p; e < 8 * p + 8; ++e) {
         int const s = slot_of[e];
         if (s < lo || s >= hi)
           continue;
-        double const w = weight[e];
-        double *const sum = slot_f + 4 * s;
-        for (int c = 0; c < 4; ++c)
-          sum[c] += w * f[c];
+        Row4 *const sum = reinterpret_cast<Row4 *>(slot_f + 4 * s);
+        *sum += weight[e] * f; // lane by lane, as four scalar fused multiply-adds
       }
     }
   };
