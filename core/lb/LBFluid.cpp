@@ -29,6 +29,15 @@ namespace {
 /// the coupling's slot arrays (32-byte aligned: cache-aligned arrays, rows of 4).
 typedef double Row4 __attribute__((vector_size(32)));
 
+/// The image in [0, n) of the whole number @p f (a node index along an axis
+/// of n nodes), for any finite f.
+inline int periodic_image(double f, int n) {
+  if (f >= 0. && f < n) // inside the box, as nearly every particle: no division
+    return static_cast<int>(f);
+  int const b = static_cast<int>(f - n * std::floor(f / n));
+  return b < 0 || b >= n ? 0 : b; // rounding of far images
+}
+
 /// ESPResSo rejects boundary velocities above this (lattice units).
 constexpr double max_wall_velocity_lu = 0.2;
 constexpr double infinity = std::numeric_limits<double>::infinity();
@@ -899,12 +908,7 @@ void LBFluid::build_stencils(std::vector<Vector3d> const &pos) {
                  s2 = xs[3 * p + 2] * inv_agrid - 0.5;
     double const f0 = std::floor(s0), f1 = std::floor(s1), f2 = std::floor(s2);
     // periodic image of the lower node
-    int b0 = static_cast<int>(f0 - nx * std::floor(f0 / nx));
-    int b1 = static_cast<int>(f1 - ny * std::floor(f1 / ny));
-    int b2 = static_cast<int>(f2 - nz * std::floor(f2 / nz));
-    // rounding of far images
-    b0 = b0 < 0 || b0 >= nx ? 0 : b0, b1 = b1 < 0 || b1 >= ny ? 0 : b1;
-    b2 = b2 < 0 || b2 >= nz ? 0 : b2;
+    int const b0 = periodic_image(f0, nx), b1 = periodic_image(f1, ny), b2 = periodic_image(f2, nz);
     std::int32_t const x[2] = {b0, b0 + 1 == nx ? 0 : b0 + 1};
     std::int32_t const y[2] = {sy * b1, sy * (b1 + 1 == ny ? 0 : b1 + 1)};
     std::int32_t const z[2] = {sz * b2, sz * (b2 + 1 == nz ? 0 : b2 + 1)};
