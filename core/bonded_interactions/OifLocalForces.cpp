@@ -128,7 +128,7 @@ void OifLocalForces::add_forces(CellView const &cell, TriangleSums &triangles) c
     else
       add_edge_forces<false>(*this, cell);
   }
-  // ESPResSo's three visits per triangle with a factor 1/3 each, in one
+  // local area: ESPResSo's three visits per triangle (a factor 1/3 each) as one
   if (kal > 0.)
     triangles.of(area_forces).local += area_forces == AreaForces::espresso ? kal : -0.5 * kal;
 }

@@ -99,6 +99,7 @@ struct TriangleTerms {
 /// The triangle terms of a cell for each area form (a cell type normally uses one).
 struct TriangleSums {
   TriangleTerms espresso, gradient;
+  /// The terms of @p form, marked active (an interaction adds to them).
   TriangleTerms &of(AreaForces form) {
     TriangleTerms &terms = form == AreaForces::espresso ? espresso : gradient;
     terms.active = true;
