@@ -90,7 +90,7 @@ template <bool Visc> void add_edge_forces(OifLocalForces const &moduli, CellView
       double const theta = atan2_upper(std::sqrt(dot(n12, n12)), dot(n1, n2));
       double const phi = dot(n1, d - a) < 0. ? pi + theta : pi - theta; // dihedral_angle()
       double const fac = kb_ * (phi - phi0s[k0 + j]);
-      bool const bend = fac != 0.; // off: no bending forces, even on a flat triangle
+      bool const bend = fac != 0.; // off: no bending forces, even on a zero-area triangle
       double const g1 = fac / dot(n1, n1), g2 = fac / dot(n2, n2);
       double const h1 = g1 * inv_length, h2 = g2 * inv_length;
       // membrane viscosity: F_b = kvisc [(b - c).(v_c - v_b)/L^2] (b - c)

@@ -479,9 +479,9 @@ void LBFluid::check_stability() const {
   if (owner == comm.size()) // flagged in the collision, gone after the streaming
     throw SimulationError(
         "LBFluid: the fluid became unstable at LB step " + std::to_string(m_steps) +
-        ": a fluid node collided with a density that is not positive, or a speed above "
-        "max_lattice_velocity, though no node of the state after the step shows it. Reduce the "
-        "forcing or the wall velocity, or refine tau.");
+        ": a fluid node collided with a density that is not positive and finite, or a speed "
+        "that is NaN or above max_lattice_velocity, though no node of the state after the step "
+        "shows it. Reduce the forcing or the wall velocity, or refine tau.");
   throw SimulationError(comm.broadcast(message, owner));
 }
 
@@ -1037,6 +1037,9 @@ void LBFluid::number_stencil_nodes() {
   std::iota(st.by_node.begin(), st.by_node.end(), 0);
   std::sort(st.by_node.begin(), st.by_node.end(),
             [local = st.local.data()](int a, int b) { return local[a] < local[b]; });
+  st.first_local = static_cast<int>(
+      std::find_if(st.by_node.begin(), st.by_node.end(), [&](int s) { return st.local[s] >= 0; }) -
+      st.by_node.begin());
   st.changed = 0;
 }
 
@@ -1058,18 +1061,22 @@ void LBFluid::interpolate_velocities(std::vector<Vector3d> const &pos, bool half
   double const rho0 = m_rho0_lu;
   std::int32_t const *local = st.local.data();
   int const *by_node = st.by_node.data();
+  int const first = st.first_local;
+  for (int k = 0; k < first; ++k) // slot 0 and other ranks' nodes: their owners send them
+    std::fill_n(values + 4 * by_node[k], 4, 0.);
   // The nodes in lattice order (a cache line of populations serves the nodes
   // of a row); still sparse for the hardware prefetcher: fetch the 19
   // populations of a node a few nodes ahead.
   constexpr int ahead = 16;
-  parallel_for(slots, [&](int k) {
+  parallel_for(slots - first, [&](int k0) {
+    int const k = first + k0;
     if (k + ahead < slots && local[by_node[k + ahead]] >= 0)
       for (int i = 0; i < Q; ++i)
         __builtin_prefetch(n_of[i] + local[by_node[k + ahead]]);
     int const s = by_node[k];
     double *const out = values + 4 * s;
     std::ptrdiff_t const idx = local[s];
-    if (idx < 0) { // slot 0, or another rank's node: it sends the values
+    if (idx < 0) { // another rank's node appended since the numbering
       out[0] = out[1] = out[2] = out[3] = 0.;
       return;
     }
@@ -1138,7 +1145,7 @@ void LBFluid::spread_forces(std::vector<Vector3d> const &pos, std::vector<Vector
         if (s < lo || s >= hi)
           continue;
         Row4 *const sum = reinterpret_cast<Row4 *>(slot_f + 4 * s);
-        *sum += weight[e] * f; // lane by lane, as four scalar fused multiply-adds
+        *sum += weight[e] * f; // lane by lane, as the four scalar operations did
       }
     }
   };
@@ -1155,14 +1162,16 @@ void LBFluid::spread_forces(std::vector<Vector3d> const &pos, std::vector<Vector
   double *const force = m_force.data();
   std::int32_t const *local = st.local.data();
   int const *by_node = st.by_node.data();
-  constexpr int ahead = 8; // the nodes are sparse: fetch their forces early
-  parallel_for(slots, [=](int k) {
+  int const first = st.first_local; // before it: slot 0 and other ranks' nodes
+  constexpr int ahead = 8;          // the nodes are sparse: fetch their forces early
+  parallel_for(slots - first, [=](int k0) {
+    int const k = first + k0;
     if (k + ahead < slots && local[by_node[k + ahead]] >= 0)
       for (int c = 0; c < 3; ++c)
         __builtin_prefetch(force + c * stride + local[by_node[k + ahead]], 1);
     int const s = by_node[k];
     std::ptrdiff_t const idx = local[s];
-    if (idx < 0) // slot 0, or another rank's node
+    if (idx < 0) // another rank's node appended since the numbering
       return;
     for (int c = 0; c < 3; ++c)
       force[c * stride + idx] += slot_f[4 * s + c];

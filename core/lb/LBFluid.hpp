@@ -244,20 +244,22 @@ private:
   struct Stencils {
     std::vector<Vector3d> pos;  ///< the positions they were built for
     bool valid = false;         ///< index and weight are those of pos
-    bool valid_nodes = false;   ///< slot, node and local are those of index
+    bool valid_nodes = false;   ///< slot, node, local and by_node are those of index
     std::ptrdiff_t changed = 0; ///< entries changed since the last full numbering
     std::vector<std::int32_t> index;
     std::vector<double> weight;
     std::vector<int> slot;
     std::vector<std::int32_t> node, local;
-    /// The slots in the order of their nodes in this rank's block (those of
-    /// other ranks and slot 0 first; slots appended since the last full
-    /// numbering at the end), for the passes that read or write the lattice.
+    /// The slots in the order of their nodes in this rank's block (slots
+    /// appended since the last full numbering at the end), for the passes
+    /// that read or write the lattice. Its first first_local entries are
+    /// slot 0 and the nodes of other ranks (until the next full numbering).
     std::vector<int> by_node;
+    int first_local = 0;
   };
   /// Builds m_stencils for @p pos. @throws SimulationError as interpolate_velocities().
   void build_stencils(std::vector<Vector3d> const &pos);
-  /// Numbers the fluid nodes of m_stencils.index anew (slot, node, local).
+  /// Numbers the fluid nodes of m_stencils.index anew (slot, node, local, by_node).
   void number_stencil_nodes();
   /// Moves the entries whose node changed (m_new_index) to the slots of their
   /// new nodes, appending slots for nodes not numbered yet.

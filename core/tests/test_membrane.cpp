@@ -227,7 +227,8 @@ TEST(OifLocalForces, MembraneViscosityDampsRelativeMotion) {
 // -grad of the summed energy (central differences, h = 1e-6: error ~1e-9, as
 // in the tests above). With ESPResSo's form, and for a type that mixes the
 // forms (two passes), they must be the sum of the terms' own forces to
-// round-off (the shared pass adds the coefficients before it multiplies).
+// round-off (the shared pass adds the coefficients before it multiplies);
+// each term's own forces are checked by hand in TetrahedronByHand.
 TEST(BondedInteractions, SharedTrianglePassIsTheSumOfTheTerms) {
   using Form = AreaForces;
   auto const forces = [](Deformed &cell, std::vector<BondedInteraction> const &terms) {
