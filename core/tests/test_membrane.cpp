@@ -40,24 +40,29 @@ struct Deformed {
   std::vector<Vector3d> pos, vel, force;
 };
 
-/// Largest deviation between F and the central-difference -grad E, relative to max |F|.
-double gradient_error(Deformed &cell, BondedInteraction const &ia) {
-  auto const f = cell.forces(ia);
+/// Largest deviation between the forces @p f and the central-difference
+/// -grad of @p energy (of the cell's positions), relative to max |F|.
+double gradient_error(Deformed &cell, std::vector<Vector3d> const &f,
+                      std::function<double()> const &energy) {
   double const h = 1e-6;
   double fmax = 0., err = 0.;
   for (std::size_t i = 0; i < cell.pos.size(); ++i)
     for (int d = 0; d < 3; ++d) {
       double const x0 = cell.pos[i][d];
       cell.pos[i][d] = x0 + h;
-      double const ep = energy(ia, cell.view());
+      double const ep = energy();
       cell.pos[i][d] = x0 - h;
-      double const em = energy(ia, cell.view());
+      double const em = energy();
       cell.pos[i][d] = x0;
       err = std::max(err, std::abs(f[i][d] + (ep - em) / (2. * h)));
       fmax = std::max(fmax, std::abs(f[i][d]));
     }
   EXPECT_GT(fmax, 1e-3) << "the test needs non-zero forces";
   return err / fmax;
+}
+
+double gradient_error(Deformed &cell, BondedInteraction const &ia) {
+  return gradient_error(cell, cell.forces(ia), [&] { return energy(ia, cell.view()); });
 }
 
 void expect_no_net_force_or_torque(Deformed &cell, BondedInteraction const &ia) {
@@ -241,28 +246,13 @@ TEST(BondedInteractions, SharedTrianglePassIsTheSumOfTheTerms) {
     std::vector<BondedInteraction> const terms{
         OifLocalForces(1.0, 0., 0.3, 0.7, 0., Form::gradient),
         OifGlobalForces(2.0, 5.0, Form::gradient)};
-    auto const f = forces(cell, terms);
     auto const total_energy = [&] {
       double e = 0.;
       for (auto const &ia : terms)
         e += energy(ia, cell.view());
       return e;
     };
-    double const h = 1e-6;
-    double fmax = 0., err = 0.;
-    for (std::size_t i = 0; i < cell.pos.size(); ++i)
-      for (int d = 0; d < 3; ++d) {
-        double const x0 = cell.pos[i][d];
-        cell.pos[i][d] = x0 + h;
-        double const ep = total_energy();
-        cell.pos[i][d] = x0 - h;
-        double const em = total_energy();
-        cell.pos[i][d] = x0;
-        err = std::max(err, std::abs(f[i][d] + (ep - em) / (2. * h)));
-        fmax = std::max(fmax, std::abs(f[i][d]));
-      }
-    ASSERT_GT(fmax, 1e-3) << "the test needs non-zero forces";
-    EXPECT_LT(err / fmax, 1e-6);
+    EXPECT_LT(gradient_error(cell, forces(cell, terms), total_energy), 1e-6);
   }
   for (auto [local_form, global_form] :
        {std::pair{Form::espresso, Form::espresso}, std::pair{Form::espresso, Form::gradient}}) {
