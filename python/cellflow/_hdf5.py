@@ -1,6 +1,7 @@
 """Checks of HDF5 files and datasets read back that may be damaged."""
 
 import itertools
+import math
 import os
 
 import numpy as np
@@ -18,7 +19,29 @@ def type_problem(dset):
     return None
 
 
-def chunk_problem(dset, file_size, rows=None):
+def _chunk_lookup(dset, index):
+    """A function from a chunk's corner to its (address, size, filter mask),
+    the address None for a chunk not stored: from ``index`` (the chunks of
+    the dataset found by :func:`walk`) or, without one, from HDF5 (whose
+    lookup costs a time that grows with the number of chunks)."""
+    if index is not None:
+        return lambda corner: index.get(tuple(corner), (None, 0, 0))
+
+    def lookup(corner):
+        info = dset.id.get_chunk_info_by_coord(corner)
+        return info.byte_offset, info.size, info.filter_mask
+    return lookup
+
+
+def dataset_index(indexes, dset):
+    """The chunks of ``dset`` in ``indexes`` (from :func:`require_intact`), or None."""
+    import h5py
+    if indexes is None:
+        return None
+    return indexes.get(f"the dataset at {h5py.h5o.get_info(dset.id).addr}", {})
+
+
+def chunk_problem(dset, file_size, rows=None, index=None):
     """What is wrong with the storage of a chunked dataset, or None.
 
     HDF5 reads a chunk that its index cannot find as fill values (zeros), and
@@ -28,47 +51,65 @@ def chunk_problem(dset, file_size, rows=None):
     file (a damaged count would otherwise allocate it). Its numbers must be
     stored as the writers store them (type_problem). ``rows``: check only
     the first ``rows`` entries along the first axis (the complete frames of a
-    trajectory; the datasets may hold a partly written one beyond them)."""
+    trajectory; the datasets may hold a partly written one beyond them).
+    ``index``: the dataset's chunks as :func:`walk` found them (see
+    :func:`_chunk_lookup`)."""
     problem = type_problem(dset)
     if problem is not None:
         return problem
-    if dset.size == 0:
+    values = math.prod(dset.shape)  # (h5py's dset.size overflows on a damaged shape)
+    if values == 0:
         return None
-    if int(dset.size) * dset.dtype.itemsize > file_size:
+    if values * dset.dtype.itemsize > file_size:
         return f"claims {dset.shape} values, more than the file holds"
     if dset.chunks is None:
         return "not stored in chunks"
     shape = dset.shape if rows is None else (min(rows, dset.shape[0]),) + dset.shape[1:]
     expected = int(np.prod([-(-n // c) for n, c in zip(shape, dset.chunks)]))
-    found = dset.id.get_num_chunks()
+    found = len(index) if index is not None else dset.id.get_num_chunks()
     if found < expected:
         return f"{found} of its {expected} chunks found"
-    # Look every chunk up by its coordinates, as a read does. Stored
+    # Every chunk of the index must be found by its own coordinates, at a
+    # place of its own: a damaged key hides a chunk (its values read as fill
+    # values) or shadows another one (read in its place). Stored
     # uncompressed, a chunk holds its values plus 4 bytes of Fletcher-32: a
     # chunk of another size was written with a filter the dataset has lost.
+    lookup = _chunk_lookup(dset, index)
     stored = int(np.prod(dset.chunks)) * dset.dtype.itemsize + (4 if dset.fletcher32 else 0)
-    for corner in itertools.product(*(range(0, n, c) for n, c in zip(shape, dset.chunks))):
-        info = dset.id.get_chunk_info_by_coord(corner)
-        if info.byte_offset is None or info.filter_mask != 0:
-            return f"the chunk at {corner} is missing or skips its checksum"
-        if info.size != stored:
-            return f"the chunk at {corner} holds {info.size} bytes, not {stored}"
+    places = set()
+    for corner in itertools.product(*(range(0, n, c) for n, c in zip(dset.shape, dset.chunks))):
+        address, size, mask = lookup(corner)
+        if address is None:
+            if all(k < n for k, n in zip(corner, shape)):
+                return f"the chunk at {corner} is missing"
+            continue  # beyond the complete rows: a frame not written yet
+        if mask != 0:
+            return f"the chunk at {corner} skips its checksum"
+        if size != stored:
+            return f"the chunk at {corner} holds {size} bytes, not {stored}"
+        if address in places:
+            return f"the chunk at {corner} is another chunk's"
+        places.add(address)
+    if len(places) != found:
+        return f"{found - len(places)} of its {found} chunks are not where their index says"
     return None
 
 
-def stored_rows(dset, rows):
+def stored_rows(dset, rows, index=None):
     """How many of the first ``rows`` entries along the first axis of a
     chunked dataset have all their chunks stored, and whether a stored chunk
     follows a missing one. A writer killed between extending a dataset and
     writing its new frame leaves missing chunks at the end (an unfinished
-    frame); a missing chunk before stored ones is damage."""
+    frame); a missing chunk before stored ones is damage. ``index``: as in
+    :func:`chunk_problem`."""
     if rows == 0 or dset.chunks is None:
         return rows, False
+    lookup = _chunk_lookup(dset, index)
     c0 = dset.chunks[0]
     others = [range(0, n, c) for n, c in zip(dset.shape[1:], dset.chunks[1:])]
     complete, hole = None, False
     for k in range(-(-rows // c0)):
-        present = all(dset.id.get_chunk_info_by_coord((k * c0,) + corner).byte_offset is not None
+        present = all(lookup((k * c0,) + corner)[0] is not None
                       for corner in itertools.product(*others))
         if not present and complete is None:
             complete = k * c0
@@ -82,49 +123,65 @@ _SIGNATURE = b"\x89HDF\r\n\x1a\n"
 
 
 def group_problem(path):
-    """The first sign of damage in the group structures of the HDF5 file at
+    """The first sign of damage in the structures of the HDF5 file at
     ``path``, or None. CellFlow's files have the format of HDF5 1.6
-    (superblock version 0), whose groups are symbol tables: a v1 B-tree of
-    symbol nodes and a local heap of names, none with a checksum. libhdf5
-    1.10 trusts what it finds there: a local heap whose size was overwritten
-    crashes the process (malloc), and so does a group whose B-tree address
-    is undefined (a segfault; both found by test_fuzz). So the readers walk
-    the groups here first, through each group's object header and its
-    entry's cache (HDF5 reads both), and refuse a heap, B-tree node or
-    symbol node that is not there, does not fit in the file or is met twice.
-    Files of other superblock versions are left to HDF5 (2 and 3 carry
-    checksums)."""
+    (superblock version 0), whose metadata carry no checksum, and libhdf5
+    1.10 trusts what it finds there: test_fuzz found local heap sizes and
+    B-tree addresses that crash the process, and layout messages and header
+    continuations that kill it with SIGFPE or a segfault. So the readers walk
+    the file here first, from the superblock through each group's object
+    header and its entry's cache (HDF5 reads both): the groups' B-trees,
+    symbol nodes and local heaps, and each dataset's layout and chunk
+    B-tree. A structure that is missing, does not fit in the file, is met
+    twice, or holds keys HDF5's search would miss is refused, and so are
+    values that share bytes with a structure or with other values. Files of
+    other superblock versions are left to HDF5 (2 and 3 carry checksums)."""
+    return walk(path)[0]
+
+
+def walk(path):
+    """(:func:`group_problem`, the chunks of the file's chunked datasets by
+    "the dataset at <object header address>": a dict from a chunk's corner
+    to its address, size and filter mask; None for a file not walked)."""
     import mmap
     with open(os.fspath(path), "rb") as fh:
         if os.fstat(fh.fileno()).st_size < 96:
-            return None  # too short for a superblock: HDF5 refuses it itself
+            return None, None  # too short for a superblock: HDF5 refuses it itself
         with mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as data:
-            return _GroupWalk(data).problem()
+            w = _GroupWalk(data)
+            problem = w.problem()
+            return problem, (w.indexes if w.walked else None)
 
 
 def require_intact(path, error, what):
     """Raises ``error`` ("<what> <path>: damaged (...)") if the existing
-    file at ``path`` fails :func:`group_problem`; a missing file passes."""
+    file at ``path`` fails :func:`group_problem`; a missing file passes.
+    Returns the chunks found (see :func:`walk`), or None."""
     path = os.fspath(path)
     if not os.path.isfile(path):
-        return
+        return None
     try:
-        problem = group_problem(path)
+        problem, indexes = walk(path)
     except OSError as e:
         raise error(f"{what} {path}: cannot be read ({e.strerror})") from None
     if problem is not None:
         raise error(f"{what} {path}: damaged ({problem})")
+    return indexes
 
 
 class _GroupWalk:
     """The walk of :func:`group_problem` over a superblock-0 file (HDF5
-    File Format Specification, version 0 superblock, symbol table entries,
-    v1 B-trees of group nodes, symbol table nodes, local heaps, and the
-    symbol table message of a version-1 object header)."""
+    File Format Specification: the version 0 superblock, symbol table
+    entries, version-1 object headers and their symbol table, dataspace,
+    datatype and layout (version 3) messages, v1 B-trees of group nodes and
+    of chunks, symbol table nodes and local heaps)."""
 
     def __init__(self, data):
         self.data, self.size = data, len(data)
         self.problems, self.seen, self.nodes = [], set(), set()
+        self.spans = []  # (first byte, end, what): the structures met, and the datasets' values
+        self.indexes = {}  # per dataset ("the dataset at <header address>"): its chunks by offset
+        self.walked = False  # a file of the format walked here
 
     def u(self, offset, n):
         return int.from_bytes(self.data[offset:offset + n], "little")
@@ -139,9 +196,35 @@ class _GroupWalk:
         if self.so != 8 or self.sl != 8:
             return None  # not written by CellFlow's HDF5 (8-byte addresses)
         self.leaf_k, self.node_k = self.u(start + 16, 2), self.u(start + 18, 2)
+        # the writers make no free-space or driver information block (HDF5
+        # 1.10 could not flush a file that names one, and crashed at exit:
+        # test_fuzz, seed 13)
+        if self.u(start + 32, 8) != 2**64 - 1 or self.u(start + 48, 8) != 2**64 - 1:
+            self.problems.append("the superblock names a free-space or driver information "
+                                 "block, which the writers do not make")
+            return self.problems[0]
         self.base = start  # HDF5 takes the superblock's place as the base address
+        self.walked = True
+        self.spans.append((start, start + 96, "the superblock"))
         self.entry(start + 56, depth=0)  # the root group's symbol table entry
+        if not self.problems:
+            self.overlaps()
         return self.problems[0] if self.problems else None
+
+    def span(self, offset, length, what):
+        self.spans.append((offset, offset + length, what))
+
+    def overlaps(self):
+        """Values that share bytes with a structure or with other values: a
+        damaged chunk address (a chunk read from a node's unused, zeroed
+        part passes its checksum: Fletcher-32 of zeros is 0)."""
+        end, last = 0, None
+        for first, stop, what in sorted(self.spans):
+            if first < end and (what.startswith("the values") or last.startswith("the values")):
+                self.problems.append(f"{what} overlap {last}")
+                return
+            if stop > end:
+                end, last = stop, what
 
     def at(self, address, length, what):
         """The file offset of ``length`` bytes at ``address``, or None (noted)."""
@@ -156,7 +239,10 @@ class _GroupWalk:
         header and from the entry's cache, if it has one (HDF5 reads both)."""
         if depth > 32 or self.problems:
             return
-        tables = [self.symbol_table(self.u(offset + 8, 8))]
+        messages = self.messages(self.u(offset + 8, 8))
+        tables = [self.symbol_table(messages)]
+        if tables[0] is None:  # not a group: a dataset, whose layout HDF5 reads on opening it
+            self.layout(messages, self.u(offset + 8, 8))
         if self.u(offset + 16, 4) == 1:
             tables.append((self.u(offset + 24, 8), self.u(offset + 32, 8)))
         for table in tables:
@@ -165,29 +251,154 @@ class _GroupWalk:
                 self.heap(table[1])
                 self.tree(table[0], depth)
 
-    def symbol_table(self, address):
-        """(B-tree, heap) of the symbol table message of the version-1 object
-        header at ``address``, or None (a dataset, or not a header we read)."""
+    def messages(self, address):
+        """The messages (type, offset of the body, size) of the version-1
+        object header at ``address``, with its continuation blocks; empty if
+        there is none we read there."""
         offset = self.base + address
         if offset + 16 > self.size or self.data[offset] != 1:
-            return None
-        blocks, visited = [(offset + 16, self.u(offset + 8, 4))], 0
+            return []
+        found, blocks, visited = [], [(offset + 16, self.u(offset + 8, 4))], 0
+        self.span(offset, 16, f"the object header at {address}")
         while blocks and visited < 64:
             begin, length = blocks.pop()
             visited += 1
             end = min(begin + length, self.size)
+            self.span(begin, end - begin, f"the object header at {address}")
             p = begin
             while p + 8 <= end:
                 kind, size = self.u(p, 2), self.u(p + 2, 2)
                 body = p + 8
                 if body + size > end:
                     break
-                if kind == 0x11 and size >= 16:  # symbol table message
-                    return self.u(body, 8), self.u(body + 8, 8)
+                found.append((kind, body, size))
                 if kind == 0x10 and size >= 16:  # continuation
-                    blocks.append((self.base + self.u(body, 8), self.u(body + 8, 8)))
+                    block = self.at(self.u(body, 8), self.u(body + 8, 8),
+                                    f"the continuation of the object header at {address}")
+                    if block is None:  # (HDF5 follows it: a segfault in test_fuzz)
+                        return found
+                    blocks.append((block, self.u(body + 8, 8)))
                 p = body + size
+        return found
+
+    def symbol_table(self, messages):
+        """(B-tree, heap) of a group's symbol table message, or None (a
+        dataset, or not a header we read)."""
+        return next(((self.u(body, 8), self.u(body + 8, 8)) for kind, body, size in messages
+                     if kind == 0x11 and size >= 16), None)
+
+    def layout(self, messages, address):
+        """A dataset's storage layout (message version 3, as HDF5 1.10 writes
+        for this format) against its dataspace: libhdf5 divides by the chunk
+        sizes and trusts the layout class (a damaged one killed the process
+        with SIGFPE in test_fuzz)."""
+        space = self.dataspace(messages)
+        rank = None if space is None else len(space)
+        element = next((self.u(body + 4, 4) for kind, body, size in messages
+                        if kind == 0x03 and size >= 8), None)
+        for kind, body, size in messages:
+            if kind != 0x08:
+                continue
+            where = f"the dataset at {address}"
+            if size < 2 or self.data[body] != 3:
+                self.problems.append(f"{where} has a layout message of a version HDF5 1.10 "
+                                     "does not write here")
+                return
+            layout_class = self.data[body + 1]
+            if layout_class == 2:  # chunked: dimensionality, index address, sizes
+                dims = self.data[body + 2] if size >= 3 else 0
+                if size < 3 + 8 + 4 * dims or rank is None or dims != rank + 1:
+                    self.problems.append(f"{where} has a chunk layout that does not fit "
+                                         f"its dataspace")
+                    return
+                chunk = [self.u(body + 11 + 4 * k, 4) for k in range(dims)]
+                if min(chunk) == 0:
+                    self.problems.append(f"{where} has chunks of size 0")
+                elif chunk[-1] != element or any(c > m for c, m in zip(chunk, space) if m):
+                    # (a chunk wider than a fixed dimension: a segfault on reading)
+                    self.problems.append(f"{where} has chunks of {chunk[:-1]} values of "
+                                         f"{chunk[-1]} bytes, which do not fit it")
+                elif self.u(body + 3, 8) != 2**64 - 1:  # chunks written
+                    self.chunk_tree(self.u(body + 3, 8), chunk, where, depth=0)
+            elif layout_class == 1:  # contiguous: address and size
+                if size < 18:
+                    self.problems.append(f"{where} has a truncated layout")
+                elif self.u(body + 2, 8) != 2**64 - 1:
+                    offset = self.at(self.u(body + 2, 8), self.u(body + 10, 8),
+                                     f"the values of {where}")
+                    if offset is not None:
+                        self.span(offset, self.u(body + 10, 8), f"the values of {where}")
+            elif layout_class == 0:  # compact: the values in the message
+                if size < 4 or 4 + self.u(body + 2, 2) > size:
+                    self.problems.append(f"{where} has a compact layout larger than its message")
+            else:
+                self.problems.append(f"{where} has an unknown layout class {layout_class}")
+
+    def dataspace(self, messages):
+        """The largest extent of each dimension of a dataspace message of
+        version 1 (0: unlimited; the current extent where none is given), or
+        None (no such message)."""
+        for kind, body, size in messages:
+            if kind != 0x01 or size < 8 or self.data[body] != 1:
+                continue
+            rank, has_max = self.data[body + 1], self.data[body + 2] & 1
+            if size < 8 + 8 * rank * (1 + has_max):
+                return None
+            at = body + 8 + 8 * rank if has_max else body + 8
+            return [0 if self.u(at + 8 * k, 8) == 2**64 - 1 else self.u(at + 8 * k, 8)
+                    for k in range(rank)]
         return None
+
+    def chunk_tree(self, address, chunk, where, depth, bounds=None):
+        """A v1 B-tree node of the chunks of a dataset (``chunk``: the chunk
+        sizes, the element size last), and the chunks below it. A key holds
+        a chunk's size, its filter mask and its offsets; HDF5 finds a chunk
+        by a binary search over the keys, so they must rise from key to key,
+        and a child's keys must lie between the two keys around it in its
+        parent; a chunk's offsets are multiples of the chunk sizes (0 for
+        the element). The chunks go to ``self.indexes``."""
+        dims, raw = len(chunk), math.prod(chunk)
+        if depth > 32 or self.problems or not self.visit(address, f"a chunk node of {where}"):
+            return
+        offset = self.at(address, 24, f"a chunk node of {where}")
+        if offset is None:
+            return
+        if self.data[offset:offset + 4] != b"TREE" or self.data[offset + 4] != 1:
+            self.problems.append(f"no chunk B-tree node of {where} at {address}")
+            return
+        level, used, key = self.data[offset + 5], self.u(offset + 6, 2), 8 + 8 * dims
+        if used > 2 * 32:  # 2 K children at most (K: HDF5's default of 32 for chunk trees)
+            self.problems.append(f"the chunk node of {where} at {address} claims {used} children")
+            return
+        if self.at(address, 24 + used * (key + 8) + key, f"a chunk node of {where}") is None:
+            return
+        # HDF5 allocates a node for 2 K children: a chunk address damaged into
+        # its unused (zeroed) part must overlap it
+        self.span(offset, min(24 + 64 * (key + 8) + key, self.size - offset),
+                  f"a chunk node of {where}")
+        entry = [offset + 24 + k * (key + 8) for k in range(used + 1)]
+        keys = [tuple(self.u(e + 8 + 8 * d, 8) for d in range(dims)) for e in entry]
+        if any(a >= b for a, b in zip(keys, keys[1:])) or \
+                (bounds is not None and (keys[0] < bounds[0] or keys[-1] > bounds[1])) or \
+                any(k[-1] != 0 or any(o % c for o, c in zip(k, chunk)) for k in keys[:-1]):
+            self.problems.append(f"the chunk node of {where} at {address} has keys out of order "
+                                 "or off the grid of chunks")
+            return
+        index = self.indexes.setdefault(where, {})
+        for k in range(used):
+            child = self.u(entry[k] + key, 8)
+            if level > 0:
+                self.chunk_tree(child, chunk, where, depth + 1, (keys[k], keys[k + 1]))
+                continue
+            size = self.u(entry[k], 4)
+            if size not in (raw, raw + 4):  # its values, maybe with a Fletcher-32 checksum
+                self.problems.append(f"a chunk of {where} holds {size} bytes, not {raw}")
+                return
+            chunk = self.at(child, size, f"a chunk of {where}")
+            if chunk is None:
+                return
+            self.span(chunk, size, f"the values of {where}")
+            index[keys[k][:-1]] = (child, size, self.u(entry[k] + 4, 4))
 
     def heap(self, address):
         offset = self.at(address, 32, "a local heap")
@@ -200,6 +411,9 @@ class _GroupWalk:
         if size > self.size or self.base + data_address + size > self.size:
             self.problems.append(f"the local heap at {address} claims {size} bytes at "
                                  f"{data_address}, past the end of the file")
+            return
+        self.span(offset, 32, f"the local heap at {address}")
+        self.span(self.base + data_address, size, f"the local heap at {address}")
 
     def visit(self, address, what):
         """False (noted) if the node at ``address`` was met before: the tree
@@ -225,6 +439,8 @@ class _GroupWalk:
                 self.at(address, 24 + 8 + 16 * used, "a B-tree node") is None:
             self.problems.append(f"the B-tree node at {address} claims {used} children")
             return
+        self.span(offset, min(24 + 8 + 32 * self.node_k, self.size - offset),
+                  f"the B-tree node at {address}")  # allocated for 2 K children
         for k in range(used):
             child = self.u(offset + 24 + 8 + 16 * k, 8)
             if level > 0:
@@ -246,5 +462,7 @@ class _GroupWalk:
         if count > 2 * self.leaf_k or self.at(address, 8 + 40 * count, "a symbol node") is None:
             self.problems.append(f"the symbol node at {address} claims {count} entries")
             return
+        self.span(offset, min(8 + 80 * self.leaf_k, self.size - offset),
+                  f"the symbol node at {address}")  # allocated for 2 K entries
         for k in range(count):
             self.entry(offset + 8 + 40 * k, depth + 1)

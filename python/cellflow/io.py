@@ -22,7 +22,7 @@ import os
 import numpy as np
 
 from . import _cellflow, mpi
-from ._hdf5 import chunk_problem, require_intact, stored_rows, type_problem
+from ._hdf5 import chunk_problem, dataset_index, require_intact, stored_rows, type_problem
 from ._params import ParameterError, integer
 
 
@@ -56,7 +56,11 @@ class H5mdTrajectory:
         # rank 0 writes (see cellflow.mpi); None on the others
         self._core = mpi.on_root(_cellflow.H5mdWriter, self.path, system._core, mode == "a",
                                  mode == "w")
-        self.write()  # appending drops frames from the current step on, then writes it
+        try:
+            self.write()  # appending drops frames from the current step on, then writes it
+        except BaseException:  # no writer: do not keep the file open until collected
+            mpi.on_root(lambda: self._core.close())
+            raise
         system._outputs.append(self)
 
     @property
@@ -116,7 +120,8 @@ def read_trajectory(path):
     path = os.fspath(path)
     if not os.path.isfile(path):
         raise TrajectoryError(f"trajectory {path}: no such file")
-    require_intact(path, TrajectoryError, "trajectory")  # before HDF5 parses it
+    # before HDF5 parses it; the chunks it finds spare HDF5's lookups below
+    indexes = require_intact(path, TrajectoryError, "trajectory")
     try:
         with h5py.File(path, "r") as f:
             group = f["particles/all"]
@@ -145,7 +150,7 @@ def read_trajectory(path):
             # a writer killed within a frame leaves it unfinished: its
             # chunks are missing at the end of some datasets
             for (e, d), dset in datasets.items():
-                stored, hole = stored_rows(dset, frames)
+                stored, hole = stored_rows(dset, frames, dataset_index(indexes, dset))
                 if hole:
                     raise TrajectoryError(f"trajectory {path}: damaged ({e}/{d}: a chunk is "
                                           "missing before stored ones)")
@@ -158,12 +163,14 @@ def read_trajectory(path):
             if frames > 0 and not all(_row_readable(d, frames - 1) for d in datasets.values()):
                 frames -= 1
             for (e, d), dset in datasets.items():
-                problem = chunk_problem(dset, os.path.getsize(path), rows=frames)
+                problem = chunk_problem(dset, os.path.getsize(path), rows=frames,
+                                        index=dataset_index(indexes, dset))
                 if problem is not None:
                     raise TrajectoryError(f"trajectory {path}: damaged ({e}/{d}: {problem})")
             for name in ("species", "cell", "box/edges"):  # chunked since checksums came in
                 dset = group[name]
-                problem = chunk_problem(dset, os.path.getsize(path)) if dset.chunks else None
+                problem = chunk_problem(dset, os.path.getsize(path),
+                                        index=dataset_index(indexes, dset)) if dset.chunks else None
                 if problem is None and dset.chunks and not dset.fletcher32:
                     problem = "stored without its checksum"
                 if problem is not None:

@@ -184,6 +184,111 @@ def test_h5md_damaged_group_structures_are_refused_before_hdf5_reads_them(tmp_pa
             cellflow.io.H5mdTrajectory(s, path, every=10, mode="a")
 
 
+def time_layout(path):
+    """The file offset of the layout message of particles/all/position/time
+    (version 3, chunked, 2 dimensions: the frame and the element size) and
+    the address of its chunk B-tree."""
+    with h5py.File(path, "r") as f:
+        header = h5py.h5o.get_info(f["particles/all/position/time"].id).addr
+    data = path.read_bytes()
+    layout = data.index(b"\x03\x02\x02", header, header + 300)
+    return layout, int.from_bytes(data[layout + 3:layout + 11], "little")
+
+
+def test_h5md_damaged_layout_is_refused_before_hdf5_opens_the_dataset(tmp_path):
+    # A layout message whose version byte reads 1 instead of 3 kills libhdf5
+    # 1.10 with SIGFPE when it opens the dataset (test_fuzz, seed 10; a
+    # layout class damaged along with four other bytes did so at seed 8).
+    # The walk refuses it before HDF5 opens the dataset, naming the dataset's
+    # header, and so it does chunks of size 0 and a dimensionality that does
+    # not fit the dataspace (which HDF5 1.10 refuses itself, as "chunk
+    # dimension must be positive"). The intact file reads.
+    from cellflow.io import TrajectoryError, read_trajectory
+    s, path = written_trajectory(tmp_path, 20)
+    good = path.read_bytes()
+    layout, _ = time_layout(path)
+    for offset, value, what in ((layout, 1, "layout message of a version"),
+                                (layout + 11, 0, "chunks of size 0"),
+                                (layout + 2, 3, "chunk layout that does not fit")):
+        data = bytearray(good)
+        data[offset] = value
+        path.write_bytes(bytes(data))
+        with pytest.raises(TrajectoryError, match=f"traj.h5: damaged \\(the dataset at .* {what}"):
+            read_trajectory(path)
+    path.write_bytes(good)
+    assert len(read_trajectory(path)["time"]) == 3
+
+
+def test_h5md_damaged_chunk_index_is_refused(tmp_path):
+    # Two kinds of damage to the chunk B-tree of position/time that read as
+    # wrong values without an error (test_fuzz, seeds 3 and 6): the last
+    # chunk's key overwritten with the key before it (its frame reads the
+    # last frame's time, the last frame looks unwritten), and a count of
+    # children raised (the lookup misses the chunk and reads fill values).
+    # The walk refuses both (HDF5's binary search needs rising keys), and so
+    # do HDF5's own lookups of every chunk, which a file not walked gets.
+    from cellflow._hdf5 import chunk_problem
+    from cellflow.io import TrajectoryError, read_trajectory
+    s, path = written_trajectory(tmp_path, 20)  # frames at steps 0, 10, 20: 3 chunks
+    good = path.read_bytes()
+    _, tree = time_layout(path)
+    assert good[tree:tree + 4] == b"TREE" and good[tree + 4] == 1  # a leaf of chunk keys
+    assert int.from_bytes(good[tree + 6:tree + 8], "little") == 3
+    # after the node's 24 bytes, keys and children alternate; a key holds the
+    # chunk's size, its filter mask and its offsets (the frame, the element)
+    key, child = 4 + 4 + 2 * 8, 8
+    last = tree + 24 + 2 * (key + child) + 8  # the frame of the third key
+    assert int.from_bytes(good[last:last + 8], "little") == 2
+    for offset, value, hdf5_says in ((last, 1, "the chunk at (2,) is missing"),
+                                     (tree + 6, 4, "1 of its 4 chunks are not where their index says")):
+        data = bytearray(good)
+        data[offset] = value
+        path.write_bytes(bytes(data))
+        with pytest.raises(TrajectoryError, match="traj.h5: damaged \\(the chunk node of the "
+                                                  "dataset at .* has keys out of order"):
+            read_trajectory(path)
+        with h5py.File(path, "r") as f:
+            assert chunk_problem(f["particles/all/position/time"], len(data)) == hdf5_says
+
+
+def test_h5md_damaged_addresses_are_refused(tmp_path):
+    # A chunk address moved into the unused, zeroed part of a chunk node (its
+    # zeros pass Fletcher-32: test_fuzz, seed 9), an object header whose
+    # continuation address is undefined (HDF5 follows it: a segfault, seed
+    # 15), a superblock that names a driver information block (HDF5 opens
+    # the file for appending but cannot close it, and crashes at exit: seed
+    # 13), and an extent whose number of values overflows 64 bits (h5py's
+    # size turns negative: seed 20) are refused, each with the file's name.
+    from cellflow.io import TrajectoryError, read_trajectory
+    s, path = written_trajectory(tmp_path, 20)
+    good = path.read_bytes()
+    with h5py.File(path, "r") as f:
+        cell = h5py.h5o.get_info(f["particles/all/cell"].id).addr
+        box = h5py.h5o.get_info(f["particles/all/box"].id).addr
+    cell_layout = good.index(b"\x03\x02\x02", cell, cell + 300)
+    cell_tree = int.from_bytes(good[cell_layout + 3:cell_layout + 11], "little")
+    _, time_tree = time_layout(path)
+    chunk = cell_tree + 24 + 24  # the address of the cell chunk, after its key
+    assert good[box + 16:box + 18] == b"\x10\x00"  # the box group continues its header
+    for offset, address, what in (
+            (chunk, time_tree + 1000, "the values of the dataset at .* overlap a chunk node"),
+            (box + 24, 2 ** 64 - 1, "the continuation of the object header at .* lies past"),
+            (48, 2 ** 40, "the superblock names a free-space or driver information block")):
+        data = bytearray(good)
+        data[offset:offset + 8] = address.to_bytes(8, "little")
+        path.write_bytes(bytes(data))
+        with pytest.raises(TrajectoryError, match=f"traj.h5: damaged \\({what}"):
+            read_trajectory(path)
+        with pytest.raises(TrajectoryError, match=f"traj.h5: damaged \\({what}"):
+            cellflow.io.H5mdTrajectory(s, path, every=10, mode="a")
+    path.write_bytes(good)
+    with h5py.File(path, "r+") as f:
+        value = f["particles/all/velocity/value"]
+        value.resize((2 ** 61 + 3,) + value.shape[1:])
+    with pytest.raises(TrajectoryError, match="velocity/value: claims .* more than the file holds"):
+        read_trajectory(path)
+
+
 def test_h5md_dataset_claiming_too_many_frames_is_refused_on_append(tmp_path):
     # One dataset whose extent says 2^62 frames (the others intact): HDF5
     # would visit every chunk of it to shrink it on append, for ever (found
