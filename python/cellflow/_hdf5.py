@@ -296,6 +296,7 @@ class _GroupWalk:
         rank = None if space is None else len(space)
         element = next((self.u(body + 4, 4) for kind, body, size in messages
                         if kind == 0x03 and size >= 8), None)
+        filters = self.filters(messages)
         for kind, body, size in messages:
             if kind != 0x08:
                 continue
@@ -319,7 +320,10 @@ class _GroupWalk:
                     self.problems.append(f"{where} has chunks of {chunk[:-1]} values of "
                                          f"{chunk[-1]} bytes, which do not fit it")
                 elif self.u(body + 3, 8) != 2**64 - 1:  # chunks written
-                    self.chunk_tree(self.u(body + 3, 8), chunk, where, depth=0)
+                    # stored uncompressed: its values, with Fletcher-32's 4 bytes if
+                    # it has that filter (id 3); other filters: any size
+                    sizes = None if filters - {3} else {math.prod(chunk) + 4 * (3 in filters)}
+                    self.chunk_tree(self.u(body + 3, 8), chunk, sizes, where, depth=0)
             elif layout_class == 1:  # contiguous: address and size
                 if size < 18:
                     self.problems.append(f"{where} has a truncated layout")
@@ -349,15 +353,33 @@ class _GroupWalk:
                     for k in range(rank)]
         return None
 
-    def chunk_tree(self, address, chunk, where, depth, bounds=None):
+    def filters(self, messages):
+        """The ids of the filters in a dataset's filter pipeline message
+        (version 1: a name padded to 8 bytes and client data padded to
+        pairs of 4-byte values after each 8-byte description)."""
+        for kind, body, size in messages:
+            if kind != 0x0B or size < 8 or self.data[body] != 1:
+                continue
+            ids, p, end = set(), body + 8, body + size
+            for _ in range(self.data[body + 1]):
+                if p + 8 > end:
+                    break
+                name, values = self.u(p + 2, 2), self.u(p + 6, 2)
+                ids.add(self.u(p, 2))
+                p += 8 + -(-name // 8) * 8 + 4 * (values + values % 2)
+            return ids
+        return set()
+
+    def chunk_tree(self, address, chunk, sizes, where, depth, bounds=None):
         """A v1 B-tree node of the chunks of a dataset (``chunk``: the chunk
         sizes, the element size last), and the chunks below it. A key holds
         a chunk's size, its filter mask and its offsets; HDF5 finds a chunk
         by a binary search over the keys, so they must rise from key to key,
         and a child's keys must lie between the two keys around it in its
         parent; a chunk's offsets are multiples of the chunk sizes (0 for
-        the element). The chunks go to ``self.indexes``."""
-        dims, raw = len(chunk), math.prod(chunk)
+        the element). ``sizes``: the sizes a stored chunk may have (None:
+        any). The chunks go to ``self.indexes``."""
+        dims = len(chunk)
         if depth > 32 or self.problems or not self.visit(address, f"a chunk node of {where}"):
             return
         offset = self.at(address, 24, f"a chunk node of {where}")
@@ -388,11 +410,11 @@ class _GroupWalk:
         for k in range(used):
             child = self.u(entry[k] + key, 8)
             if level > 0:
-                self.chunk_tree(child, chunk, where, depth + 1, (keys[k], keys[k + 1]))
+                self.chunk_tree(child, chunk, sizes, where, depth + 1, (keys[k], keys[k + 1]))
                 continue
             size = self.u(entry[k], 4)
-            if size not in (raw, raw + 4):  # its values, maybe with a Fletcher-32 checksum
-                self.problems.append(f"a chunk of {where} holds {size} bytes, not {raw}")
+            if sizes is not None and size not in sizes:
+                self.problems.append(f"a chunk of {where} holds {size} bytes, not {min(sizes)}")
                 return
             chunk = self.at(child, size, f"a chunk of {where}")
             if chunk is None:

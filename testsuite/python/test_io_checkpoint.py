@@ -289,6 +289,25 @@ def test_h5md_damaged_addresses_are_refused(tmp_path):
         read_trajectory(path)
 
 
+def test_walk_passes_intact_files_of_other_layouts_and_filters(tmp_path):
+    # The walk must not refuse an intact file that CellFlow did not write
+    # (a user's file that CellObservables appends to): compressed and
+    # shuffled chunks of any size, contiguous values, several levels of
+    # chunk B-tree (200 chunks: more than one node of 64). Each of its
+    # datasets' chunks is found.
+    from cellflow._hdf5 import walk
+    path = tmp_path / "foreign.h5"
+    with h5py.File(path, "w", libver="earliest") as f:
+        f.create_dataset("gzip", data=np.arange(1000.), chunks=(100,), compression="gzip")
+        f.create_dataset("shuffle", data=np.arange(1000.), chunks=(100,), shuffle=True,
+                         fletcher32=True)
+        f.create_dataset("many", data=np.arange(2000.), chunks=(10,), fletcher32=True)
+        f.create_dataset("contiguous", data=np.arange(10.))
+    problem, indexes = walk(path)
+    assert problem is None
+    assert sorted(len(chunks) for chunks in indexes.values()) == [10, 10, 200]
+
+
 def test_h5md_dataset_claiming_too_many_frames_is_refused_on_append(tmp_path):
     # One dataset whose extent says 2^62 frames (the others intact): HDF5
     # would visit every chunk of it to shrink it on append, for ever (found
