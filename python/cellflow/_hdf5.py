@@ -38,7 +38,7 @@ def dataset_index(indexes, dset):
     import h5py
     if indexes is None:
         return None
-    return indexes.get(f"the dataset at {h5py.h5o.get_info(dset.id).addr}", {})
+    return indexes.get(h5py.h5o.get_info(dset.id).addr, {})
 
 
 def chunk_problem(dset, file_size, rows=None, index=None):
@@ -141,7 +141,7 @@ def group_problem(path):
 
 def walk(path):
     """(:func:`group_problem`, the chunks of the file's chunked datasets by
-    "the dataset at <object header address>": a dict from a chunk's corner
+    the address of the dataset's object header: a dict from a chunk's corner
     to its address, size and filter mask; None for a file not walked)."""
     import mmap
     with open(os.fspath(path), "rb") as fh:
@@ -179,8 +179,8 @@ class _GroupWalk:
     def __init__(self, data):
         self.data, self.size = data, len(data)
         self.problems, self.seen, self.nodes = [], set(), set()
-        self.spans = []  # (first byte, end, what): the structures met, and the datasets' values
-        self.indexes = {}  # per dataset ("the dataset at <header address>"): its chunks by offset
+        self.spans = []  # (first byte, end, what, values?): the structures and values met
+        self.indexes = {}  # per dataset (its header's address): its chunks by corner
         self.walked = False  # a file of the format walked here
 
     def u(self, offset, n):
@@ -205,26 +205,28 @@ class _GroupWalk:
             return self.problems[0]
         self.base = start  # HDF5 takes the superblock's place as the base address
         self.walked = True
-        self.spans.append((start, start + 96, "the superblock"))
+        self.span(start, 96, "the superblock")
         self.entry(start + 56, depth=0)  # the root group's symbol table entry
         if not self.problems:
             self.overlaps()
         return self.problems[0] if self.problems else None
 
-    def span(self, offset, length, what):
-        self.spans.append((offset, offset + length, what))
+    def span(self, offset, length, what, values=False):
+        """Notes ``length`` bytes at file ``offset`` as a structure, or as a
+        dataset's values."""
+        self.spans.append((offset, offset + length, what, values))
 
     def overlaps(self):
         """Values that share bytes with a structure or with other values: a
         damaged chunk address (a chunk read from a node's unused, zeroed
         part passes its checksum: Fletcher-32 of zeros is 0)."""
-        end, last = 0, None
-        for first, stop, what in sorted(self.spans):
-            if first < end and (what.startswith("the values") or last.startswith("the values")):
+        end, last, last_values = 0, None, False
+        for first, stop, what, values in sorted(self.spans):
+            if first < end and (values or last_values):
                 self.problems.append(f"{what} overlap {last}")
                 return
             if stop > end:
-                end, last = stop, what
+                end, last, last_values = stop, what, values
 
     def at(self, address, length, what):
         """The file offset of ``length`` bytes at ``address``, or None (noted)."""
@@ -323,7 +325,8 @@ class _GroupWalk:
                     # stored uncompressed: its values, with Fletcher-32's 4 bytes if
                     # it has that filter (id 3); other filters: any size
                     sizes = None if filters - {3} else {math.prod(chunk) + 4 * (3 in filters)}
-                    self.chunk_tree(self.u(body + 3, 8), chunk, sizes, where, depth=0)
+                    self.chunk_tree(self.u(body + 3, 8), chunk, sizes, where,
+                                    self.indexes.setdefault(address, {}), depth=0)
             elif layout_class == 1:  # contiguous: address and size
                 if size < 18:
                     self.problems.append(f"{where} has a truncated layout")
@@ -331,7 +334,7 @@ class _GroupWalk:
                     offset = self.at(self.u(body + 2, 8), self.u(body + 10, 8),
                                      f"the values of {where}")
                     if offset is not None:
-                        self.span(offset, self.u(body + 10, 8), f"the values of {where}")
+                        self.span(offset, self.u(body + 10, 8), f"the values of {where}", True)
             elif layout_class == 0:  # compact: the values in the message
                 if size < 4 or 4 + self.u(body + 2, 2) > size:
                     self.problems.append(f"{where} has a compact layout larger than its message")
@@ -370,7 +373,7 @@ class _GroupWalk:
             return ids
         return set()
 
-    def chunk_tree(self, address, chunk, sizes, where, depth, bounds=None):
+    def chunk_tree(self, address, chunk, sizes, where, index, depth, bounds=None):
         """A v1 B-tree node of the chunks of a dataset (``chunk``: the chunk
         sizes, the element size last), and the chunks below it. A key holds
         a chunk's size, its filter mask and its offsets; HDF5 finds a chunk
@@ -378,7 +381,7 @@ class _GroupWalk:
         and a child's keys must lie between the two keys around it in its
         parent; a chunk's offsets are multiples of the chunk sizes (0 for
         the element). ``sizes``: the sizes a stored chunk may have (None:
-        any). The chunks go to ``self.indexes``."""
+        any). The chunks go to ``index``."""
         dims = len(chunk)
         if depth > 32 or self.problems or not self.visit(address, f"a chunk node of {where}"):
             return
@@ -406,11 +409,11 @@ class _GroupWalk:
             self.problems.append(f"the chunk node of {where} at {address} has keys out of order "
                                  "or off the grid of chunks")
             return
-        index = self.indexes.setdefault(where, {})
         for k in range(used):
             child = self.u(entry[k] + key, 8)
             if level > 0:
-                self.chunk_tree(child, chunk, sizes, where, depth + 1, (keys[k], keys[k + 1]))
+                self.chunk_tree(child, chunk, sizes, where, index, depth + 1,
+                                (keys[k], keys[k + 1]))
                 continue
             size = self.u(entry[k], 4)
             if sizes is not None and size not in sizes:
@@ -419,7 +422,7 @@ class _GroupWalk:
             chunk = self.at(child, size, f"a chunk of {where}")
             if chunk is None:
                 return
-            self.span(chunk, size, f"the values of {where}")
+            self.span(chunk, size, f"the values of {where}", True)
             index[keys[k][:-1]] = (child, size, self.u(entry[k] + 4, 4))
 
     def heap(self, address):
