@@ -131,6 +131,11 @@ def read_trajectory(path):
             named.update((name, group[name]) for name in ("species", "cell", "box/edges"))
             for name, dset in named.items():
                 problem = type_problem(dset)
+                # (a float's class byte damaged into an integer's reads its bits as integers)
+                stored = np.dtype("i8" if name.endswith("step") else
+                                  "i4" if name in ("species", "cell") else "f8")
+                if problem is None and dset.dtype != stored:
+                    problem = f"{dset.dtype} values, where the writer stores {stored}"
                 if problem is not None:
                     raise TrajectoryError(f"trajectory {path}: damaged ({name}: {problem})")
             frames = min(d.shape[0] for d in datasets.values())

@@ -455,6 +455,25 @@ def test_h5md_damaged_number_layout_is_refused(tmp_path):
         read_trajectory(path)
 
 
+def test_h5md_damaged_number_class_is_refused(tmp_path):
+    # A datatype's class byte damaged from float to integer (test_fuzz, seed
+    # 64) is a consistent integer type: position/time read as the integers
+    # of the doubles' bits. The reader knows what the writer stores.
+    from cellflow.io import TrajectoryError, read_trajectory
+    _, path = written_trajectory(tmp_path, 10)
+    with h5py.File(path, "r") as f:
+        header = h5py.h5o.get_info(f["particles/all/position/time"].id).addr
+    data = bytearray(path.read_bytes())
+    # the datatype message: type 3, 24 bytes (a float's), flags 1 (constant), then its body
+    datatype = data.index(b"\x03\x00\x18\x00\x01\x00\x00\x00", header, header + 300) + 8
+    assert data[datatype] == 0x11  # version 1, class 1 (floating point)
+    data[datatype] = 0x10  # class 0 (integer)
+    path.write_bytes(bytes(data))
+    with pytest.raises(TrajectoryError, match="position/time: u?int64 values, where the writer "
+                                              "stores float64"):
+        read_trajectory(path)
+
+
 def test_h5md_bad_paths_fail_before_the_run(tmp_path):
     s = make_system(thermal=False)
     with pytest.raises(ValueError, match="folder .* does not exist"):
