@@ -208,6 +208,12 @@ def read_trajectory(path):
             or not all(np.all(np.isfinite(out[e])) for e in ELEMENTS):
         raise TrajectoryError(f"trajectory {path}: damaged (a frame holds non-finite values or "
                               f"steps that decrease)")
+    # (types are >= 0, cell ids >= -1: a run of 0xff bytes over the end of
+    # the species chunk and its Fletcher-32 checksum passes the checksum,
+    # which cannot tell 0x0000 from 0xffff: test_fuzz, seeds 39, 56 and 68)
+    if np.any(out["species"] < 0) or np.any(out["cell"] < -1):
+        raise TrajectoryError(f"trajectory {path}: damaged (a particle type below 0 or a cell "
+                              f"id below -1)")
     if any(out[e].shape != (frames, n, 3) for e in ELEMENTS):
         raise TrajectoryError(f"trajectory {path}: the datasets do not hold {n} particles "
                               f"x 3 components per frame (damaged?)")

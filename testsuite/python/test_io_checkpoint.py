@@ -474,6 +474,30 @@ def test_h5md_damaged_number_class_is_refused(tmp_path):
         read_trajectory(path)
 
 
+def test_h5md_species_damaged_past_their_checksum_are_refused(tmp_path):
+    # Eight 0xff bytes over the last type and the Fletcher-32 checksum of
+    # the species chunk pass the checksum (it cannot tell the words 0x0000
+    # and 0xffff apart) and read the last type as -1 (test_fuzz, seeds 39,
+    # 56 and 68): types are >= 0, so the reader refuses it.
+    from cellflow.io import H5mdTrajectory, TrajectoryError, read_trajectory
+    s = cellflow.System(box_l=[5.0, 5.0, 5.0], time_step=0.1)
+    s.part.add(pos=np.random.default_rng(0).random((20, 3)) * 5)  # all of type 0
+    path = tmp_path / "traj.h5"
+    H5mdTrajectory(s, path, every=1).close()
+    with h5py.File(path, "r") as f:
+        species = f["particles/all/species"]
+        assert species[-1] == 0
+        info = species.id.get_chunk_info(0)
+    data = bytearray(path.read_bytes())
+    end = info.byte_offset + info.size
+    data[end - 8:end] = b"\xff" * 8
+    path.write_bytes(bytes(data))
+    with h5py.File(path, "r") as f:  # HDF5 reads it without an error
+        assert f["particles/all/species"][-1] == -1
+    with pytest.raises(TrajectoryError, match="traj.h5: damaged \\(a particle type below 0"):
+        read_trajectory(path)
+
+
 def test_h5md_bad_paths_fail_before_the_run(tmp_path):
     s = make_system(thermal=False)
     with pytest.raises(ValueError, match="folder .* does not exist"):
