@@ -273,6 +273,12 @@ class _GroupWalk:
                 body = p + 8
                 if body + size > end:
                     break
+                if self.data[p + 4] > 1:  # flags: HDF5 writes 0 or 1 (constant) here
+                    # (a dataspace marked unknown crashed the appender: test_fuzz, seed 91)
+                    self.problems.append(f"the object header at {address} holds a message "
+                                         f"with flags {self.data[p + 4]}, which the writers do "
+                                         "not set")
+                    return found
                 found.append((kind, body, size))
                 if kind == 0x10 and size >= 16:  # continuation
                     block = self.at(self.u(body, 8), self.u(body + 8, 8),

@@ -219,6 +219,26 @@ def test_h5md_damaged_layout_is_refused_before_hdf5_opens_the_dataset(tmp_path):
     assert len(read_trajectory(path)["time"]) == 3
 
 
+def test_h5md_message_marked_unknown_is_refused(tmp_path):
+    # The flags of position/time's dataspace message damaged from 0 to 0x40
+    # ("was unknown"): the reader read on, and the appender, which opens
+    # the file for writing, crashed the process (test_fuzz, seed 91). The
+    # writers set no flag but "constant", so both refuse it first.
+    from cellflow.io import TrajectoryError, read_trajectory
+    s, path = written_trajectory(tmp_path, 20)
+    with h5py.File(path, "r") as f:
+        header = h5py.h5o.get_info(f["particles/all/position/time"].id).addr
+    data = bytearray(path.read_bytes())
+    assert data[header + 16:header + 18] == b"\x01\x00" and data[header + 20] == 0  # dataspace
+    data[header + 20] = 0x40
+    path.write_bytes(bytes(data))
+    with pytest.raises(TrajectoryError, match="traj.h5: damaged \\(the object header at .* "
+                                              "holds a message with flags 64"):
+        read_trajectory(path)
+    with pytest.raises(TrajectoryError, match="flags 64"):
+        cellflow.io.H5mdTrajectory(s, path, every=10, mode="a")
+
+
 def test_h5md_damaged_chunk_index_is_refused(tmp_path):
     # Two kinds of damage to the chunk B-tree of position/time that read as
     # wrong values without an error (test_fuzz, seeds 3 and 6): the last
