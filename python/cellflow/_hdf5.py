@@ -273,8 +273,10 @@ class _GroupWalk:
                 body = p + 8
                 if body + size > end:
                     break
-                if self.data[p + 4] > 1:  # flags: HDF5 writes 0 or 1 (constant) here
-                    # (a dataspace marked unknown crashed the appender: test_fuzz, seed 91)
+                if self.data[p + 4] & ~0x05:  # flags: HDF5 writes constant (1) and
+                    # do-not-share (4) in this format, no shared, shareable or unknown
+                    # message (a dataspace marked shareable crashed the appender:
+                    # test_fuzz, seed 91)
                     self.problems.append(f"the object header at {address} holds a message "
                                          f"with flags {self.data[p + 4]}, which the writers do "
                                          "not set")

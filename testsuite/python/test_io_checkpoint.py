@@ -221,9 +221,10 @@ def test_h5md_damaged_layout_is_refused_before_hdf5_opens_the_dataset(tmp_path):
 
 def test_h5md_message_marked_unknown_is_refused(tmp_path):
     # The flags of position/time's dataspace message damaged from 0 to 0x40
-    # ("was unknown"): the reader read on, and the appender, which opens
-    # the file for writing, crashed the process (test_fuzz, seed 91). The
-    # writers set no flag but "constant", so both refuse it first.
+    # ("shareable"): the reader read on, and the appender, which opens the
+    # file for writing, crashed the process (test_fuzz, seed 91). HDF5 sets
+    # no flag but "constant" and "do not share" in this format, so both
+    # refuse it first.
     from cellflow.io import TrajectoryError, read_trajectory
     s, path = written_trajectory(tmp_path, 20)
     with h5py.File(path, "r") as f:
