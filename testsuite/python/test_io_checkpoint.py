@@ -219,7 +219,7 @@ def test_h5md_damaged_layout_is_refused_before_hdf5_opens_the_dataset(tmp_path):
     assert len(read_trajectory(path)["time"]) == 3
 
 
-def test_h5md_message_marked_unknown_is_refused(tmp_path):
+def test_h5md_message_flag_the_writers_do_not_set_is_refused(tmp_path):
     # The flags of position/time's dataspace message damaged from 0 to 0x40
     # ("shareable"): the reader read on, and the appender, which opens the
     # file for writing, crashed the process (test_fuzz, seed 91). HDF5 sets
