@@ -27,7 +27,7 @@ import pytest
 # a fixed number of cases per reader (the same cases on any machine), and a
 # time limit that only catches a hang; CELLFLOW_FUZZ_SCALE multiplies the counts
 SCALE = float(os.environ.get("CELLFLOW_FUZZ_SCALE", "1"))
-CASES = {"mesh": 5000, "checkpoint": 5000, "trajectory": 2000}
+CASES = {"mesh": 5000, "checkpoint": 5000, "trajectory": 8000}  # (8000: about 30 s)
 SECONDS = 300.0
 
 COMMON = textwrap.dedent('''
