@@ -28,7 +28,7 @@ def measure(frames, folder):
     import h5py
     import numpy as np
     import cellflow
-    from cellflow.io import H5mdTrajectory, read_trajectory
+    from cellflow.io import ELEMENTS, H5mdTrajectory, read_trajectory
     path = os.path.join(folder, f"trajectory_{frames}.h5")
     system = cellflow.System(box_l=[5.0, 5.0, 5.0], time_step=0.1)
     system.part.add(pos=np.random.default_rng(0).random((100, 3)) * 5)
@@ -41,7 +41,7 @@ def measure(frames, folder):
     t2 = time.perf_counter()
     with h5py.File(path, "r") as f:
         group = f["particles/all"]
-        for element in ("position", "velocity", "force"):
+        for element in ELEMENTS:
             for name in ("value", "step", "time"):
                 group[f"{element}/{name}"][()]
     t3 = time.perf_counter()
