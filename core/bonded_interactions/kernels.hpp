@@ -1,23 +1,50 @@
 /// @file Building blocks of the vectorised membrane loops.
 ///
-/// A term's loop over edges or triangles runs in batches: a `#pragma omp simd`
-/// loop computes the forces of a batch from gathered node positions into
-/// arrays, then a scalar loop adds them to the nodes (several items share a
-/// node, so that part cannot be vectorised). Positions are read as plain
-/// doubles (an Eigen Vector3d is three contiguous doubles) into the small V3
-/// below, which GCC vectorises where it does not vectorise Eigen's 3-vectors.
+/// A term's loop over edges or triangles is a `#pragma omp simd` loop that
+/// computes every item's forces on its nodes from gathered node positions
+/// into per-item arrays; then each node sums its shares (add_shares()).
+/// Several items share a node, so the sums cannot be vectorised; a node's
+/// sum runs in a register, where adding the items in turn to the nodes' forces
+/// made chains of stores and reloads of the same force (a third of the edge
+/// loop). Positions are read as plain doubles (an Eigen Vector3d is three
+/// contiguous doubles) into the small V3 below, which GCC vectorises where it
+/// does not vectorise Eigen's 3-vectors.
 #pragma once
 
 #include "bonded_interactions/AreaForces.hpp"
 #include "bonded_interactions/CellView.hpp"
+#include "utils/aligned_vector.hpp"
 
 #include <algorithm>
 #include <cmath>
 
 namespace cellflow::bonded {
 
-/// Items per batch of a vectorised membrane loop.
-constexpr int batch_size = 64;
+/// This thread's scratch of at least @p n doubles for the per-item forces
+/// (grown once; no allocation in a step).
+inline double *item_forces(std::size_t n) {
+  thread_local aligned_vector<double> scratch;
+  if (scratch.size() < n)
+    scratch.resize(n);
+  return scratch.data();
+}
+
+/// Adds to each node its shares of @p out, the forces of @p n_items items laid
+/// out as @p incidence says, in the order of a loop over the items.
+inline void add_shares(oif::Incidence const &incidence, double const *out, int n_items,
+                       Vector3d *force) {
+  int const *begin = incidence.begin.data();
+  int const *slot = incidence.slot.data();
+  int const n_nodes = static_cast<int>(incidence.begin.size()) - 1;
+  for (int i = 0; i < n_nodes; ++i) {
+    Vector3d f = force[i];
+    for (int s = begin[i]; s < begin[i + 1]; ++s) {
+      int const at = slot[s];
+      f += Vector3d(out[at], out[at + n_items], out[at + 2 * n_items]);
+    }
+    force[i] = f;
+  }
+}
 
 struct V3 {
   double x, y, z;
@@ -52,38 +79,32 @@ template <AreaForces form, typename Alpha>
 void add_triangle_forces(CellView const &cell, Alpha alpha, double beta) {
   auto const &triangles = cell.mesh.triangles();
   double const *xs = cell.pos[0].data();
-  Vector3d *force = cell.force;
   int const n = static_cast<int>(triangles.size());
-  alignas(64) double out[9][batch_size];
-  for (int t0 = 0; t0 < n; t0 += batch_size) {
-    int const m = std::min(batch_size, n - t0);
-    oif::Triangle const *batch = triangles.data() + t0;
+  double *const out = item_forces(9 * static_cast<std::size_t>(n)); // f0, f1, f2 (x, y, z)
+  oif::Triangle const *tri = triangles.data();
 #pragma omp simd
-    for (int j = 0; j < m; ++j) {
-      V3 const p0 = load(xs, batch[j][0]), p1 = load(xs, batch[j][1]), p2 = load(xs, batch[j][2]);
-      V3 const normal2 = cross(p1 - p0, p2 - p0);
-      double const norm2 = std::sqrt(dot(normal2, normal2));
-      double const area = 0.5 * norm2;
-      V3 f0, f1, f2;
-      if constexpr (form == AreaForces::espresso) {
-        V3 const centroid = (1. / 3.) * (p0 + p1 + p2);
-        V3 const m0 = centroid - p0, m1 = centroid - p1, m2 = centroid - p2;
-        double const fac = alpha(area, t0 + j) / (dot(m0, m0) + dot(m1, m1) + dot(m2, m2));
-        f0 = fac * m0, f1 = fac * m1, f2 = fac * m2;
-      } else {
-        double const fac = norm2 > 0. ? 0.5 * alpha(area, t0 + j) / norm2 : 0.;
-        f0 = fac * cross(normal2, p2 - p1), f1 = fac * cross(normal2, p0 - p2),
-        f2 = fac * cross(normal2, p1 - p0);
-      }
-      f0 = f0 + beta * normal2, f1 = f1 + beta * normal2, f2 = f2 + beta * normal2;
-      out[0][j] = f0.x, out[1][j] = f0.y, out[2][j] = f0.z;
-      out[3][j] = f1.x, out[4][j] = f1.y, out[5][j] = f1.z;
-      out[6][j] = f2.x, out[7][j] = f2.y, out[8][j] = f2.z;
+  for (int t = 0; t < n; ++t) {
+    V3 const p0 = load(xs, tri[t][0]), p1 = load(xs, tri[t][1]), p2 = load(xs, tri[t][2]);
+    V3 const normal2 = cross(p1 - p0, p2 - p0);
+    double const norm2 = std::sqrt(dot(normal2, normal2));
+    double const area = 0.5 * norm2;
+    V3 f0, f1, f2;
+    if constexpr (form == AreaForces::espresso) {
+      V3 const centroid = (1. / 3.) * (p0 + p1 + p2);
+      V3 const m0 = centroid - p0, m1 = centroid - p1, m2 = centroid - p2;
+      double const fac = alpha(area, t) / (dot(m0, m0) + dot(m1, m1) + dot(m2, m2));
+      f0 = fac * m0, f1 = fac * m1, f2 = fac * m2;
+    } else {
+      double const fac = norm2 > 0. ? 0.5 * alpha(area, t) / norm2 : 0.;
+      f0 = fac * cross(normal2, p2 - p1), f1 = fac * cross(normal2, p0 - p2),
+      f2 = fac * cross(normal2, p1 - p0);
     }
-    for (int j = 0; j < m; ++j)
-      for (int q = 0; q < 3; ++q)
-        force[batch[j][q]] += Vector3d(out[3 * q][j], out[3 * q + 1][j], out[3 * q + 2][j]);
+    f0 = f0 + beta * normal2, f1 = f1 + beta * normal2, f2 = f2 + beta * normal2;
+    out[t] = f0.x, out[n + t] = f0.y, out[2 * n + t] = f0.z;
+    out[3 * n + t] = f1.x, out[4 * n + t] = f1.y, out[5 * n + t] = f1.z;
+    out[6 * n + t] = f2.x, out[7 * n + t] = f2.y, out[8 * n + t] = f2.z;
   }
+  add_shares(cell.mesh.triangle_incidence(), out, n, cell.force);
 }
 
 /// The triangle terms of a cell (local area, global area, volume) as the

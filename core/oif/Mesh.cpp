@@ -318,6 +318,27 @@ int orient_outward(std::vector<Vector3d> const &nodes, std::vector<Triangle> &tr
   return flipped;
 }
 
+namespace {
+/// The Incidence of items with R nodes each (a counting sort by node).
+template <std::size_t R>
+Incidence incidence(std::vector<std::array<int, R>> const &items, int n_nodes) {
+  int const n = static_cast<int>(items.size());
+  Incidence inc;
+  inc.begin.assign(static_cast<std::size_t>(n_nodes) + 1, 0);
+  for (auto const &item : items)
+    for (int node : item)
+      ++inc.begin[node + 1];
+  for (int i = 0; i < n_nodes; ++i)
+    inc.begin[i + 1] += inc.begin[i];
+  inc.slot.resize(R * items.size());
+  std::vector<int> next(inc.begin.begin(), inc.begin.end() - 1);
+  for (int k = 0; k < n; ++k)
+    for (int r = 0; r < static_cast<int>(R); ++r)
+      inc.slot[next[items[k][r]]++] = 3 * r * n + k;
+  return inc;
+}
+} // namespace
+
 Mesh::Mesh(std::vector<Vector3d> nodes, std::vector<Triangle> triangles)
     : m_nodes(std::move(nodes)), m_triangles(std::move(triangles)) {
   auto const problems = check_mesh(m_nodes, m_triangles);
@@ -335,6 +356,12 @@ Mesh::Mesh(std::vector<Vector3d> nodes, std::vector<Triangle> triangles)
     auto const &r = he[first + 1];
     m_edges.push_back({l.third, l.from, l.to, r.third});
   });
+  std::vector<std::array<int, 4>> edge_nodes;
+  edge_nodes.reserve(m_edges.size());
+  for (auto const &e : m_edges)
+    edge_nodes.push_back({e.a, e.b, e.c, e.d});
+  m_edge_incidence = incidence(edge_nodes, n_nodes());
+  m_triangle_incidence = incidence(m_triangles, n_nodes());
 }
 
 } // namespace cellflow::oif

@@ -48,6 +48,18 @@ int orient_outward(std::vector<Vector3d> const &nodes, std::vector<Triangle> &tr
 /// Signed volume enclosed by the triangles (positive for outward orientation).
 double signed_volume(std::vector<Vector3d> const &nodes, std::vector<Triangle> const &triangles);
 
+/// Where the force shares of each node lie in a per-item force array, for
+/// items (edges, triangles) with R nodes each: the share of role r (0 .. R-1)
+/// of item k has its x component at 3 r n + k, y at n later and z at 2 n
+/// later (n items). Node i has its shares at slot[begin[i]] ..
+/// slot[begin[i + 1] - 1], in item order (then role order). Summing a node's
+/// shares in this order gives it the additions of a loop over the items, bit
+/// for bit, without that loop's stores to and reloads of shared nodes.
+struct Incidence {
+  std::vector<int> begin; ///< n_nodes + 1 offsets into slot
+  std::vector<int> slot;
+};
+
 /// A validated closed surface: reference node positions, triangles, edges.
 class Mesh {
 public:
@@ -58,11 +70,16 @@ public:
   std::vector<Vector3d> const &nodes() const { return m_nodes; }
   std::vector<Triangle> const &triangles() const { return m_triangles; }
   std::vector<Edge> const &edges() const { return m_edges; }
+  /// The nodes' shares of the edge forces (roles a, b, c, d).
+  Incidence const &edge_incidence() const { return m_edge_incidence; }
+  /// The nodes' shares of the triangle forces (roles: the triangle's nodes 0, 1, 2).
+  Incidence const &triangle_incidence() const { return m_triangle_incidence; }
 
 private:
   std::vector<Vector3d> m_nodes;
   std::vector<Triangle> m_triangles;
   std::vector<Edge> m_edges;
+  Incidence m_edge_incidence, m_triangle_incidence;
 };
 
 } // namespace cellflow::oif

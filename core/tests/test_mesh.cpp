@@ -49,6 +49,43 @@ TEST(Mesh, EdgesKnowTheirWings) {
   }
 }
 
+// Every share (item, role) is listed once, under its own node, in item order:
+// the order of a loop that adds the items' forces one after the other.
+TEST(Mesh, IncidenceListsEveryShareOnceInItemOrder) {
+  auto const m = test::icosphere(2, 1.);
+  Mesh const mesh(m.nodes, m.triangles);
+  auto const check = [&](Incidence const &inc, auto const &node_of, int n_items, int roles) {
+    ASSERT_EQ(inc.begin.size(), static_cast<std::size_t>(mesh.n_nodes()) + 1);
+    ASSERT_EQ(inc.slot.size(), static_cast<std::size_t>(roles * n_items));
+    std::vector<int> seen(inc.slot.size(), 0);
+    for (int i = 0; i < mesh.n_nodes(); ++i) {
+      int last = -1;
+      for (int s = inc.begin[i]; s < inc.begin[i + 1]; ++s) {
+        int const at = inc.slot[s];
+        int const role = at / (3 * n_items), item = at % (3 * n_items);
+        ASSERT_LT(role, roles);
+        ASSERT_LT(item, n_items);
+        EXPECT_EQ(node_of(item, role), i);
+        EXPECT_GT(item * roles + role, last);
+        last = item * roles + role;
+        ++seen[item * roles + role];
+      }
+    }
+    EXPECT_TRUE(std::all_of(seen.begin(), seen.end(), [](int n) { return n == 1; }));
+  };
+  auto const &edges = mesh.edges();
+  check(
+      mesh.edge_incidence(),
+      [&](int k, int r) {
+        Edge const &e = edges[k];
+        return r == 0 ? e.a : r == 1 ? e.b : r == 2 ? e.c : e.d;
+      },
+      static_cast<int>(edges.size()), 4);
+  check(
+      mesh.triangle_incidence(), [&](int t, int r) { return m.triangles[t][r]; },
+      static_cast<int>(m.triangles.size()), 3);
+}
+
 TEST(Mesh, EachDefectIsNamed) {
   auto m = test::icosphere(1, 1.);
   auto broken = m;
