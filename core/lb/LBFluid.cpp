@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <numeric>
 #include <sstream>
@@ -28,6 +29,11 @@ namespace {
 /// Four doubles as one vector register (GCC's vector extension): the rows of
 /// the coupling's slot arrays (32-byte aligned: cache-aligned arrays, rows of 4).
 typedef double Row4 __attribute__((vector_size(32)));
+/// The 8 nodes of a coupling stencil as the lanes of one vector each: their
+/// weights, lattice indices, and a lane mask (-1 or 0) of the same width.
+typedef double Lanes8 __attribute__((vector_size(64)));
+typedef std::int32_t Index8 __attribute__((vector_size(32)));
+typedef std::int64_t Mask8 __attribute__((vector_size(64)));
 
 /// The image in [0, n) of the whole number @p f (a node index along an axis
 /// of n nodes), for any finite f.
@@ -689,6 +695,19 @@ void LBFluid::rebuild_boundaries() {
               break;
             }
         }
+  m_fluid_stencil = m_global_fluid;
+  if (!m_boundaries.empty())
+    for (int z = 0; z < shape[2]; ++z)
+      for (int y = 0; y < shape[1]; ++y)
+        for (int x = 0; x < shape[0]; ++x) {
+          bool fluid = true;
+          for (int k = 0; k < 8; ++k) // (periodic: global_boundary() folds)
+            fluid = fluid && global_boundary({x + (k & 1), y + (k >> 1 & 1), z + (k >> 2)}) < 0;
+          std::size_t const at =
+              x + static_cast<std::size_t>(shape[0]) * (y + static_cast<std::size_t>(shape[1]) * z);
+          if (!fluid)
+            m_fluid_stencil[at / 64] &= ~(std::uint64_t{1} << at % 64);
+        }
   std::fill(m_mask.begin(), m_mask.end(), 0.);
   std::fill(m_boundary.begin(), m_boundary.end(), -1);
   for (int z = 0; z < n[2]; ++z)
@@ -903,9 +922,11 @@ void LBFluid::build_stencils(std::vector<Vector3d> const &pos) {
   st.owner.assign(pos.size(), 0);
   st.touches.assign(pos.size(), 1);
   // The 8 nodes around each position (node i has its centre at (i + 1/2) agrid)
-  // and their trilinear weights, renormalised over the fluid nodes. (GCC 12
-  // does not vectorise the loop, for the gathers of the fluid bits; the body
-  // is inlined by force, which it no longer is at this size otherwise.)
+  // and their trilinear weights, renormalised over the fluid nodes, as 8-lane
+  // vectors (GCC 12 does not vectorise the loop over the particles, for the
+  // gathers of the fluid bits; the body is inlined by force, which it no
+  // longer is at this size otherwise). The total adds the weights in node
+  // order, as a loop over the nodes did.
   // Indices are those of the whole lattice (x fastest). With several ranks,
   // only the particles whose stencils touch this rank's block get theirs
   // (the others' entries are -1: no node, weight 0); every rank finds every
@@ -915,6 +936,7 @@ void LBFluid::build_stencils(std::vector<Vector3d> const &pos) {
   auto const sy = static_cast<std::int32_t>(nx);
   auto const sz = static_cast<std::int32_t>(nx) * ny;
   std::uint64_t const *fluid_bits = m_global_fluid.data();
+  std::uint64_t const *stencil_bits = m_fluid_stencil.data();
   std::int32_t *index = m_new_index.data();
   double *weight = st.weight.data();
   double *total_out = m_stencil_total.data();
@@ -926,7 +948,7 @@ void LBFluid::build_stencils(std::vector<Vector3d> const &pos) {
             *rank_z = m_rank_coord[2].data();
   int const grid_x = m_rank_grid[0], grid_y = m_rank_grid[1];
   double const *xs = pos.data()->data(); // a Vector3d is three contiguous doubles
-  parallel_for_simd(
+  parallel_for(
       n, [=](int p) __attribute__((always_inline)) {
         double const s0 = xs[3 * p] * inv_agrid - 0.5, s1 = xs[3 * p + 1] * inv_agrid - 0.5,
                      s2 = xs[3 * p + 2] * inv_agrid - 0.5;
@@ -951,21 +973,27 @@ void LBFluid::build_stencils(std::vector<Vector3d> const &pos) {
             return;
           }
         }
-        double const wx[2] = {1. - (s0 - f0), s0 - f0}, wy[2] = {1. - (s1 - f1), s1 - f1},
-                     wz[2] = {1. - (s2 - f2), s2 - f2};
-        double total = 0.;
-        for (int k = 0; k < 8; ++k) {
-          int const dx = k & 1, dy = (k >> 1) & 1, dz = (k >> 2) & 1;
-          std::int32_t const idx = x[dx] + y[dy] + z[dz];
-          double const w =
-              is_fluid_bit(fluid_bits, idx) ? wx[dx] * wy[dy] * wz[dz] : 0.; // 0 on a boundary node
-          index[8 * p + k] = idx;
-          weight[8 * p + k] = w;
-          total += w;
+        // the 8 nodes as the lanes of one vector, node k = dx + 2 dy + 4 dz
+        double const ux = s0 - f0, uy = s1 - f1, uz = s2 - f2;
+        double const vx = 1. - ux, vy = 1. - uy, vz = 1. - uz;
+        Lanes8 const wx = {vx, ux, vx, ux, vx, ux, vx, ux}, wy = {vy, vy, uy, uy, vy, vy, uy, uy},
+                     wz = {vz, vz, vz, vz, uz, uz, uz, uz};
+        Index8 const idx = Index8{x[0], x[1], x[0], x[1], x[0], x[1], x[0], x[1]} +
+                           Index8{y[0], y[0], y[1], y[1], y[0], y[0], y[1], y[1]} +
+                           Index8{z[0], z[0], z[0], z[0], z[1], z[1], z[1], z[1]};
+        Lanes8 w = wx * wy * wz;
+        if (!is_fluid_bit(stencil_bits, x[0] + y[0] + z[0])) { // 0 on a boundary node
+          Mask8 fluid;
+          for (int k = 0; k < 8; ++k)
+            fluid[k] = is_fluid_bit(fluid_bits, idx[k]) ? -1 : 0;
+          Lanes8 const zero = {};
+          w = fluid ? w : zero;
         }
+        double const total = ((((((w[0] + w[1]) + w[2]) + w[3]) + w[4]) + w[5]) + w[6]) + w[7];
         double const inv_total = total > 1e-12 ? 1. / total : 0.;
-        for (int k = 0; k < 8; ++k)
-          weight[8 * p + k] *= inv_total;
+        std::memcpy(index + 8 * p, &idx, sizeof idx);
+        Lanes8 const normalised = w * inv_total;
+        std::memcpy(weight + 8 * p, &normalised, sizeof normalised);
         total_out[p] = total;
       });
   int solid = first_index(n, [&](int p) { return !(m_stencil_total[p] > 1e-12); });

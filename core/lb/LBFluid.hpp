@@ -374,6 +374,9 @@ private:
   /// the same as bits, 1 for a fluid node (node g is bit g % 64 of word g / 64):
   /// small enough to stay in the cache while the coupling stencils are built
   std::vector<std::uint64_t> m_global_fluid;
+  /// the same bits for the coupling stencils, by their lowest node: 1 where
+  /// all 8 nodes of the stencil are fluid (periodic), which spares 8 lookups
+  std::vector<std::uint64_t> m_fluid_stencil;
   static bool is_fluid_bit(std::uint64_t const *bits, std::int32_t node) {
     return (bits[node >> 6] >> (node & 63)) & 1;
   }
