@@ -965,10 +965,10 @@ void LBFluid::build_stencils(std::vector<Vector3d> const &pos) {
           owner[p] = rank_x[b0] + grid_x * (rank_y[b1] + grid_y * rank_z[b2]);
           touches[p] = (in_x[b0] | in_x[c0]) & (in_y[b1] | in_y[c1]) & (in_z[b2] | in_z[c2]);
           if (!touches[p]) {
-            for (int k = 0; k < 8; ++k) {
-              index[8 * p + k] = -1;
-              weight[8 * p + k] = 0.;
-            }
+            Index8 const none = {-1, -1, -1, -1, -1, -1, -1, -1};
+            Lanes8 const zero = {};
+            std::memcpy(index + 8 * p, &none, sizeof none);
+            std::memcpy(weight + 8 * p, &zero, sizeof zero);
             total_out[p] = 1.; // its ranks check it
             return;
           }
