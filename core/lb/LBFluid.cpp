@@ -205,7 +205,12 @@ constexpr std::ptrdiff_t block_nodes = 8, prefetch_nodes = 64;
 // (forcing each kernel in turn, same process): the plain loop wins by 10-25%
 // up to 48^3 (19 MB), the prefetched one from 56^3 (30 MB) on, by 35% there
 // and 50-65% at 64^3-128^3 (1.3-1.5x on 2 threads); this core's share of the
-// L3 cache is 32 MB.
+// L3 cache is 32 MB. A coupled step also reads the force field and the
+// coupling's stencils (and the particles, about as much again as their
+// stencils), which evict populations between steps: they count too. With
+// them, 2 ranks of the 100-RBC suspension (19 MB of populations, 3 MB of
+// forces and 5 MB of stencils per rank) are 4-8% faster prefetched, and the
+// fluid alone on those ranks 5-7% faster without (Zen 5, 2026-12-23).
 constexpr std::size_t prefetch_bytes = 24u << 20;
 } // namespace
 
@@ -433,7 +438,11 @@ template <bool ForceField, bool Prefetch> bool LBFluid::stream_collide() {
 }
 
 void LBFluid::step() {
-  bool const prefetch = m_prefetch.value_or(m_pop.size() * sizeof(double) > prefetch_bytes);
+  std::size_t const stencil_bytes = m_stencils.valid ? m_stencils.index.size() * 16 : 0;
+  std::size_t const bytes =
+      (m_pop.size() + (m_force_active ? m_force.size() : 0)) * sizeof(double) +
+      stencil_bytes; // index, weight, slot: 16 bytes an entry
+  bool const prefetch = m_prefetch.value_or(bytes > prefetch_bytes);
   bool const unstable =
       m_force_active ? (prefetch ? stream_collide<true, true>() : stream_collide<true, false>())
                      : (prefetch ? stream_collide<false, true>() : stream_collide<false, false>());
