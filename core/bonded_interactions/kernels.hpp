@@ -2,13 +2,12 @@
 ///
 /// A term's loop over edges or triangles is a `#pragma omp simd` loop that
 /// computes every item's forces on its nodes from gathered node positions
-/// into per-item arrays; then each node sums its shares (add_shares()).
-/// Several items share a node, so the sums cannot be vectorised; a node's
-/// sum runs in a register, where adding the items in turn to the nodes' forces
-/// made chains of stores and reloads of the same force (a third of the edge
-/// loop). Positions are read as plain doubles (an Eigen Vector3d is three
-/// contiguous doubles) into the small V3 below, which GCC vectorises where it
-/// does not vectorise Eigen's 3-vectors.
+/// into per-item arrays; then each node sums its shares (add_shares()), in a
+/// register. Adding each item's forces to its nodes in turn, as before, made
+/// chains of stores and reloads of the forces of shared nodes (a third of
+/// the edge loop). Positions are read as plain doubles (an Eigen Vector3d is
+/// three contiguous doubles) into the small V3 below, which GCC vectorises
+/// where it does not vectorise Eigen's 3-vectors.
 #pragma once
 
 #include "bonded_interactions/AreaForces.hpp"

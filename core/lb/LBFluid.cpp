@@ -932,10 +932,11 @@ void LBFluid::build_stencils(std::vector<Vector3d> const &pos) {
   st.touches.assign(pos.size(), 1);
   // The 8 nodes around each position (node i has its centre at (i + 1/2) agrid)
   // and their trilinear weights, renormalised over the fluid nodes, as 8-lane
-  // vectors (GCC 12 does not vectorise the loop over the particles, for the
-  // gathers of the fluid bits; the body is inlined by force, which it no
-  // longer is at this size otherwise). The total adds the weights in node
-  // order, as a loop over the nodes did.
+  // vectors, one lane per node (GCC 12 does not vectorise the loop over the
+  // particles; the body is inlined by force, which it no longer is at this
+  // size otherwise). A stencil whose 8 nodes are all fluid, as nearly all
+  // are, needs one bit (m_fluid_stencil) instead of 8 lookups. The total adds
+  // the weights in node order, as a loop over the nodes did.
   // Indices are those of the whole lattice (x fastest). With several ranks,
   // only the particles whose stencils touch this rank's block get theirs
   // (the others' entries are -1: no node, weight 0); every rank finds every
