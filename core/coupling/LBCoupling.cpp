@@ -94,11 +94,16 @@ void LBCoupling::add_forces(Particles &p, lb::LBFluid &fluid, double dt, bool sp
   for (int i = 0; i < p.size(); ++i)
     if (gamma[p.type[i]] > 0.)
       m_coupled.push_back(i);
-  m_pos.resize(m_coupled.size());
-  parallel_for(static_cast<int>(m_coupled.size()), [&](int k) { m_pos[k] = p.pos[m_coupled[k]]; });
+  // the positions of the coupled particles (all of them, as a rule: no copy)
+  bool const all = static_cast<int>(m_coupled.size()) == p.size();
+  m_pos.resize(all ? 0 : m_coupled.size());
+  if (!all)
+    parallel_for(static_cast<int>(m_coupled.size()),
+                 [&](int k) { m_pos[k] = p.pos[m_coupled[k]]; });
   // each force is computed by the rank that interpolates there, which gives
   // it to the others
-  fluid.interpolate_velocities(m_pos, consistent, m_u, consistent ? &m_self : nullptr, false);
+  fluid.interpolate_velocities(all ? p.pos : m_pos, consistent, m_u, consistent ? &m_self : nullptr,
+                               false);
   int const *owner = fluid.answers().data();
   int const n = static_cast<int>(m_coupled.size());
   auto const &comm = communication::Communicator::world();
