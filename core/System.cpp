@@ -6,6 +6,7 @@
 #include "utils/parallel.hpp"
 
 #include <algorithm>
+#include <cfloat>
 #include <cmath>
 #include <sstream>
 
@@ -232,8 +233,7 @@ void System::force_calc(long long step, bool spread_to_fluid) {
   // A failure below leaves partial forces: they must be recomputed next time.
   m_forces_valid = false;
   double const far = 1e12 * m_box_l.maxCoeff();
-  int const lost = first_index(
-      n, [&](int i) { return !p.pos[i].allFinite() || p.pos[i].cwiseAbs().maxCoeff() > far; });
+  int const lost = first_not_within(p.pos, far);
   if (lost < n) {
     std::ostringstream msg;
     msg << "particle " << lost << " (cell " << p.cell[lost] << ") is at " << p.pos[lost].transpose()
@@ -250,7 +250,7 @@ void System::force_calc(long long step, bool spread_to_fluid) {
     m_langevin->add_forces(p, step, m_time_step);
   if (m_lb_coupling && m_lb)
     m_lb_coupling->add_forces(p, *m_lb, m_time_step, spread_to_fluid);
-  int const broken = first_index(n, [&](int i) { return !p.force[i].allFinite(); });
+  int const broken = first_not_within(p.force, DBL_MAX); // not finite
   if (broken < n) {
     std::ostringstream msg;
     msg << "non-finite force on particle " << broken << " (cell " << p.cell[broken] << ") at step "

@@ -9,6 +9,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <cfloat>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -918,7 +919,7 @@ void LBFluid::build_stencils(std::vector<Vector3d> const &pos) {
   Stencils &st = m_stencils;
   st.valid = false;
   int const n = static_cast<int>(pos.size());
-  int const lost = first_index(n, [&](int p) { return !pos[p].allFinite(); });
+  int const lost = first_not_within(pos, DBL_MAX); // not finite
   if (lost < n)
     throw SimulationError("LB coupling: the position of coupled particle " + std::to_string(lost) +
                           " is not finite");

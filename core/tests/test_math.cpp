@@ -1,11 +1,15 @@
-// The vectorisable elementary functions against the C library.
+// The vectorisable elementary functions against the C library, and the
+// vectorised particle checks.
 #include "utils/math.hpp"
+#include "utils/parallel.hpp"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cfloat>
 #include <cmath>
 #include <random>
+#include <vector>
 
 using namespace cellflow;
 
@@ -31,4 +35,23 @@ TEST(Math, Atan2UpperMatchesTheLibraryWithinTwoUlp) {
   }
   EXPECT_DOUBLE_EQ(atan2_upper(1., 0.), 0.5 * pi);
   EXPECT_DOUBLE_EQ(atan2_upper(0., -2.), pi);
+}
+
+// The force and position checks of every step: the first vector with a
+// component outside [-bound, bound], NaN and infinities included, on one
+// thread and on several (the vectorised pass, then the search).
+TEST(Math, FirstNotWithinFindsTheFirstBadVector) {
+  for (int n : {2, 5, 5000}) { // (the first and last vector differ)
+    std::vector<Vector3d> v(static_cast<std::size_t>(n), Vector3d(1., -2., 3.));
+    EXPECT_EQ(first_not_within(v, 3.), n);
+    EXPECT_EQ(first_not_within(v, 2.5), 0); // 3 is outside
+    EXPECT_EQ(first_not_within(v, DBL_MAX), n);
+    v.back() = Vector3d(1., std::nan(""), 3.);
+    EXPECT_EQ(first_not_within(v, DBL_MAX), n - 1);
+    v.front() = Vector3d(-INFINITY, 0., 0.);
+    EXPECT_EQ(first_not_within(v, DBL_MAX), 0);
+    v.front() = Vector3d(-DBL_MAX, 0., 0.); // finite
+    EXPECT_EQ(first_not_within(v, DBL_MAX), n - 1);
+  }
+  EXPECT_EQ(first_not_within({}, 1.), 0);
 }

@@ -5,13 +5,19 @@
 /// loop writes only to its own items (or sums per item in a fixed order), so
 /// results do not depend on the number of threads. Exceptions must not leave
 /// an OpenMP region: loops that can fail find the first failing item with
-/// first_index() and report it afterwards.
+/// first_index() (first_not_within() for the range checks of vectors) and
+/// report it afterwards.
 #pragma once
+
+#include "utils/Vector.hpp"
 
 #include <omp.h>
 
 #include <algorithm>
+#include <cmath>
+#include <cstddef>
 #include <type_traits>
+#include <vector>
 
 namespace cellflow {
 
@@ -76,6 +82,34 @@ template <typename Pred> int first_index(int n, Pred &&pred) {
         first = std::min(first, i);
   }
   return first;
+}
+
+/// The first of the vectors @p v with a component that is not within
+/// [-bound, bound] (NaN never is; bound = DBL_MAX finds exactly the
+/// non-finite ones), or v.size() if none. A vectorised test of all of them
+/// first (nearly always, none fails), then the search.
+inline int first_not_within(std::vector<Vector3d> const &v, double bound) {
+  int const n = static_cast<int>(v.size());
+  if (n == 0)
+    return 0;
+  double const *x = v.front().data(); // a Vector3d is three contiguous doubles
+  std::ptrdiff_t const count = 3 * static_cast<std::ptrdiff_t>(n);
+  int outside = 0;
+  if (run_parallel(n)) {
+#pragma omp parallel for simd reduction(| : outside)
+    for (std::ptrdiff_t k = 0; k < count; ++k)
+      outside |= !(std::abs(x[k]) <= bound);
+  } else {
+#pragma omp simd reduction(| : outside)
+    for (std::ptrdiff_t k = 0; k < count; ++k)
+      outside |= !(std::abs(x[k]) <= bound);
+  }
+  if (!outside)
+    return n;
+  for (std::ptrdiff_t k = 0; k < count; ++k)
+    if (!(std::abs(x[k]) <= bound))
+      return static_cast<int>(k / 3);
+  return n;
 }
 
 } // namespace cellflow
