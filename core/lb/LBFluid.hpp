@@ -171,8 +171,8 @@ public:
 
   /// Forces the kernel with (true) or without (false) software prefetch, or
   /// leaves the choice to the size of the populations, the force field and
-  /// the coupling stencils (std::nullopt, the default). Both give the same results bit for bit; for
-  /// tests and benchmarks.
+  /// the coupling stencils (std::nullopt, the default). Both give the same
+  /// results bit for bit; for tests and benchmarks.
   void set_prefetch(std::optional<bool> prefetch) { m_prefetch = prefetch; }
 
   // --- checkpoints -------------------------------------------------------------
