@@ -106,37 +106,56 @@ std::pair<std::vector<int>, std::vector<int>> join_counts(std::size_t count, int
 } // namespace
 
 void Communicator::share_owned(Vector3d *data, std::size_t items, int const *owner) const {
-  if (m_size == 1)
+  if (m_size == 1 || items == 0) // (every rank has the same items)
     return;
   if (3 * items > static_cast<std::size_t>(std::numeric_limits<int>::max()))
     throw std::length_error("Communicator::share_owned: more doubles than MPI counts hold");
-  // kept from call to call: an array of this size, allocated every time, is
-  // mapped and faulted in every time
+  // The items come in runs of one owner (a cell's particles, as a rule),
+  // packed, received and placed as whole runs. Kept from call to call: an
+  // array of this size, allocated every time, is mapped and faulted in
+  // every time.
+  struct Run {
+    std::size_t first, count;
+    int owner;
+  };
+  static thread_local std::vector<Run> runs;
   static thread_local std::vector<int> sizes, offsets, cursor;
   static thread_local std::vector<double> all;
+  runs.clear();
   sizes.assign(static_cast<std::size_t>(m_size), 0);
-  for (std::size_t i = 0; i < items; ++i)
-    sizes[owner[i]] += 3;
+  bool ascending = true; // one run per rank at most, in rank order
+  for (std::size_t i = 0; i < items;) {
+    int const q = owner[i];
+    std::size_t j = i + 1;
+    while (j < items && owner[j] == q)
+      ++j;
+    ascending = ascending && (runs.empty() || runs.back().owner < q);
+    runs.push_back({i, j - i, q});
+    sizes[q] += static_cast<int>(3 * (j - i));
+    i = j;
+  }
   offsets.assign(static_cast<std::size_t>(m_size), 0);
   for (int r = 1; r < m_size; ++r)
     offsets[r] = offsets[r - 1] + sizes[r - 1];
+  if (ascending) { // the items are already where the all-gather puts them
+    MPI_Allgatherv(MPI_IN_PLACE, 0, MPI_DATATYPE_NULL, data->data(), sizes.data(), offsets.data(),
+                   MPI_DOUBLE, MPI_COMM_WORLD);
+    return;
+  }
   all.resize(3 * items);
   double *mine = all.data() + offsets[m_rank]; // packed in place, in item order
-  for (std::size_t i = 0; i < items; ++i)
-    if (owner[i] == m_rank) {
-      mine[0] = data[i][0], mine[1] = data[i][1], mine[2] = data[i][2];
-      mine += 3;
+  for (Run const &run : runs)
+    if (run.owner == m_rank) {
+      std::copy_n(data[run.first].data(), 3 * run.count, mine);
+      mine += 3 * run.count;
     }
   MPI_Allgatherv(MPI_IN_PLACE, 0, MPI_DATATYPE_NULL, all.data(), sizes.data(), offsets.data(),
                  MPI_DOUBLE, MPI_COMM_WORLD);
   cursor = offsets;
-  for (std::size_t i = 0; i < items; ++i) {
-    int const q = owner[i];
-    if (q != m_rank) {
-      double const *from = all.data() + cursor[q];
-      data[i] = Vector3d(from[0], from[1], from[2]);
-    }
-    cursor[q] += 3;
+  for (Run const &run : runs) {
+    if (run.owner != m_rank)
+      std::copy_n(all.data() + cursor[run.owner], 3 * run.count, data[run.first].data());
+    cursor[run.owner] += static_cast<int>(3 * run.count);
   }
 }
 

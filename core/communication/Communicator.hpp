@@ -35,7 +35,9 @@ public:
   /// The owner's values bit for bit, by one all-gather of the owned items:
   /// on 2 ranks a quarter of the time of a sum of the whole array (0.09
   /// against 0.4 ms for 900 kB here), and no pass that fills the others'
-  /// items with -0 for such a sum.
+  /// items with -0 for such a sum. The items move as runs of one owner, and
+  /// not at all when each rank's are one run, in rank order (the membrane
+  /// forces of cells split over the ranks by id).
   void share_owned(Vector3d *data, std::size_t items, int const *owner) const;
   /// The ranks' arrays joined in rank order, on every rank.
   std::vector<double> concatenate(std::vector<double> const &local) const;
