@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
-"""A measured model of the LB fluid on many MPI ranks (weak and strong scaling
-on paper).
+"""A measured model of the LB fluid and the cells on many MPI ranks (weak and
+strong scaling on paper).
 
 What a rank does per LB step, from the code (core/lb/LBFluid.cpp):
 - updates its block of b_x b_y b_z nodes (t_node per node, measured here on
@@ -10,21 +10,36 @@ What a rank does per LB step, from the code (core/lb/LBFluid.cpp):
   (fill_ghosts or fold_ghosts, alternating with the AA step);
 - one reduction of one int (the stability flag), plus one of 19 doubles per
   boundary when there are walls (their forces);
-- (not modelled) coupled particles, which every rank holds: the values of
-  the stencil nodes that other ranks need, and the forces of every particle
-  from its owner, in all-gathers whose size grows with the number of
-  particles, not with the ranks' blocks (doc/lb.md, the limit of weak
-  scaling for suspensions).
+- with cells (the last part): the cell work of its share of the cells and,
+  since every rank holds every particle (doc/lb.md), work for all particles
+  (stencil owners, the coupling's and the integrator's passes, force
+  checks) and two all-gathers of every particle's force (24 B each).
 
 Measured here: t_node (1 rank, 128 x 128 x 64; a 16^3 block, in cache, is
 shown too: its cost per node is lower, loop overheads included, so t_node
 is pessimistic for the small blocks of strong scaling), and the cost of the
-halo on
-this machine's shared memory (2 ranks with the same block each, the split
-along z, against one rank alone). Assumed for a cluster (stated, not
+halo on this machine's shared memory (2 ranks with the same block each, the
+split along z, against one rank alone). Assumed for a cluster (stated, not
 measured): a network of 12.5 GB/s per rank pair and 2 us per message
 (100 Gb/s InfiniBand), an allreduce of 2 log2(P) latencies, and no overlap
 of communication with the update (the code does not overlap yet).
+
+The cells: cells.py's 100 RBCs in 60^3 (37,400 particles), with and
+without the cells, on 1 and 2 ranks. With W the cell work of one rank (the
+step with cells less the fluid alone), of which R is done by every rank for
+all particles and W - R splits, 2 ranks take (W - R)/2 + R + X, X the
+sharing of the forces and the waits. Counted as work for all particles,
+R_2 = R + 2X = 2 (cells less fluid on 2 ranks) - W is what a second rank
+does not save (an upper bound of R, measured in the same run as W). Weak
+scaling puts 100 cells and 60^3 nodes on each rank:
+- today's code does R_2 for all P x 100 cells on every rank and receives
+  their forces over the network (48 B per particle);
+- the decomposition planned in doc/lb.md would do R_2 for its own and its
+  ghost cells only, and send their positions and velocities (48 B per ghost
+  particle) to its 26 neighbours. Ghosts are the cells within h = 6 um (a
+  cell's radius, the stencil and a skin) of the block's faces:
+  (60 + 2h)^3/60^3 - 1 = 0.73 of its own cells on a cubic grid of ranks.
+Both assume that the measured costs per particle stay as they are.
 
 Usage (after the build):  ./build/cellflow maintainer/benchmarks/mpi_model.py [--quick]
 """
@@ -42,6 +57,11 @@ CROSSING = 5  # populations of D3Q19 that cross a face
 def measure(config):
     import time
     import cellflow
+    if config.get("kind") == "suspension":  # cells.py's 100 RBCs in 60^3, or its fluid
+        import cells
+        system = cells.suspension(config["cells"], 100)
+        system.lb._core.total_mass()  # a collective: the ranks start together
+        return {"step": cells.timed(system, config["steps"], config["repeats"])}
     nx, ny, nz = config["shape"]
     system = cellflow.System(box_l=[nx, ny, nz], time_step=1.0)
     lbf = cellflow.lb.LBFluid(agrid=1.0, tau=1.0, density=1.0, kinematic_viscosity=1 / 6,
@@ -141,11 +161,44 @@ def main():
         print(f"{ranks:>6} {1e3 * t:9.3f} {single / t:8.1f}   (halo {1e3 * halo:.3f}, "
               f"reductions {1e3 * reduce:.3f} ms)")
     print()
-    print("Not in the model: the cells. Every rank holds every particle (not decomposed "
-          "yet), so their forces cost the same on every rank, and the coupling adds two "
-          "sums of 32 B per touched lattice node per step over all ranks: for 100 RBCs "
-          "(about 1e5 touched nodes) 3.2 MB, ~0.5 ms at 12.5 GB/s, whatever the number of "
-          "ranks.")
+    cells_model(steps, repeats)
+
+
+def cells_model(steps, repeats):
+    """The cell part of the model (see the module docstring)."""
+    def suspension(cells, ranks):
+        return run({"kind": "suspension", "cells": cells, "steps": max(10, steps),
+                    "repeats": repeats}, ranks)["step"]
+    fluid1, cells1 = suspension(False, 1), suspension(True, 1)
+    fluid2, cells2 = suspension(False, 2), suspension(True, 2)
+    particles, cells = 37400, 100
+    work = cells1 - fluid1
+    replicated = max(0.0, 2 * (cells2 - fluid2) - work)
+    print(f"measured, 100 RBCs in 60^3 ({particles} particles): {1e3 * cells1:.2f} ms per step "
+          f"on 1 rank ({1e3 * fluid1:.2f} the fluid alone), {1e3 * cells2:.2f} on 2 "
+          f"({1e3 * fluid2:.2f}): cell work W = {1e3 * work:.2f} ms, of which a second rank "
+          f"does not save R_2 = {1e3 * replicated:.2f} ms "
+          f"({1e9 * replicated / particles:.0f} ns per particle)")
+    own = work - replicated  # the part that splits, for one rank's 100 cells
+    ghosts = (60 + 2 * 6) ** 3 / 60 ** 3 - 1
+    print("weak scaling with cells, 100 RBCs and 60^3 nodes per rank, cubic grids "
+          "(ms per step, efficiency):")
+    print(f"{'ranks':>6} {'today':>16} {'decomposed':>16}")
+    block = [60, 60, 60]
+    for ranks in (1, 8, 64, 512, 4096):
+        grid = cube_grid(ranks)
+        _, _, halo, reduce = predict(block, grid, 0.0)  # the messages of the fluid
+        fluid = fluid1 + halo + reduce
+        ideal = fluid + work
+        if ranks == 1:
+            today = planned = ideal
+        else:
+            gathered = 2 * 24 * particles * (ranks - 1) / BANDWIDTH
+            today = fluid + own + replicated * ranks + gathered
+            sent = 48 * particles * ghosts / BANDWIDTH + 26 * LATENCY  # 26 neighbours
+            planned = fluid + own + replicated * (1 + ghosts) + sent
+        print(f"{ranks:>6} {1e3 * today:8.2f} {ideal / today:7.0%} "
+              f"{1e3 * planned:8.2f} {ideal / planned:7.0%}")
 
 
 if __name__ == "__main__":
