@@ -800,16 +800,21 @@ Vector3d LBFluid::node_velocity(Vector3i const &node) const {
 
 namespace {
 /// The one density and momentum sum outside the kernel (node access, totals,
-/// coupling) of populations @p n (deviations from w_i rho0); the sums skip the
-/// zero components of c_i but keep the order of i (the rounding of sum n_i c_i).
-inline std::pair<double, Vector3d> sum_moments(double const *n, double rho0) {
-  double rho = rho0;
-  for (int i = 0; i < Q; ++i)
+/// coupling) of populations @p n (deviations from w_i rho0): rho, j_x, j_y,
+/// j_z of one node (T = double) or of the nodes in the lanes of vectors (T =
+/// Lanes8). The sums skip the zero components of c_i but keep the order of i
+/// (the rounding of sum n_i c_i).
+template <typename T> std::array<T, 4> node_moments(T const *n, double rho0) {
+  T rho = rho0 + n[0];
+  for (int i = 1; i < Q; ++i)
     rho += n[i];
-  Vector3d const j(n[1] - n[2] + n[7] - n[8] + n[9] - n[10] + n[11] - n[12] + n[13] - n[14],
-                   n[3] - n[4] + n[7] - n[8] - n[9] + n[10] + n[15] - n[16] + n[17] - n[18],
-                   n[5] - n[6] + n[11] - n[12] - n[13] + n[14] + n[15] - n[16] - n[17] + n[18]);
-  return {rho, j};
+  return {rho, n[1] - n[2] + n[7] - n[8] + n[9] - n[10] + n[11] - n[12] + n[13] - n[14],
+          n[3] - n[4] + n[7] - n[8] - n[9] + n[10] + n[15] - n[16] + n[17] - n[18],
+          n[5] - n[6] + n[11] - n[12] - n[13] + n[14] + n[15] - n[16] - n[17] + n[18]};
+}
+inline std::pair<double, Vector3d> sum_moments(double const *n, double rho0) {
+  auto const [rho, jx, jy, jz] = node_moments(n, rho0);
+  return {rho, Vector3d(jx, jy, jz)};
 }
 } // namespace
 
@@ -1167,28 +1172,39 @@ void LBFluid::interpolate_velocities(std::vector<Vector3d> const &pos, bool half
   for (int k = 0; k < first; ++k) // slot 0 and other ranks' nodes: their owners send them
     std::fill_n(values + 4 * by_node[k], 4, 0.);
   // The nodes in lattice order (a cache line of populations serves the nodes
-  // of a row); still sparse for the hardware prefetcher: fetch the 19
-  // populations of a node a few nodes ahead.
-  constexpr int ahead = 16;
-  parallel_for(slots - first, [&](int k0) {
-    int const k = first + k0;
-    if (k + ahead < slots && local[by_node[k + ahead]] >= 0)
-      for (int i = 0; i < Q; ++i)
-        __builtin_prefetch(n_of[i] + local[by_node[k + ahead]]);
-    int const s = by_node[k];
-    double *const out = values + 4 * s;
-    std::ptrdiff_t const idx = local[s];
-    if (idx < 0) { // another rank's node appended since the numbering
-      out[0] = out[1] = out[2] = out[3] = 0.;
-      return;
-    }
-    double n[Q];
+  // of a row), eight at a time, one per lane of the vectors below (1.5-2.5%
+  // of the 100-RBC step faster than one by one). Still sparse for the
+  // hardware prefetcher: fetch the 19 populations of the nodes two groups
+  // ahead (16 nodes, as was best one by one).
+  constexpr int lanes = 8;
+  int const groups = (slots - first + lanes - 1) / lanes;
+  parallel_for(groups, [&](int g) {
+    int const k0 = first + lanes * g;
+    int const count = std::min(lanes, slots - k0);
+    if (k0 + 3 * lanes <= slots)
+      for (int l = 0; l < lanes; ++l)
+        if (std::int32_t const ahead = local[by_node[k0 + 2 * lanes + l]]; ahead >= 0)
+          for (int i = 0; i < Q; ++i)
+            __builtin_prefetch(n_of[i] + ahead);
+    std::int32_t idx[lanes];
+    for (int l = 0; l < lanes; ++l) // another rank's node appended since the numbering: -1
+      idx[l] = l < count ? local[by_node[k0 + l]] : -1;
+    Lanes8 n[Q];
     for (int i = 0; i < Q; ++i)
-      n[i] = n_of[i][idx];
-    auto const [rho, j] = sum_moments(n, rho0);
-    double const inv_rho = 1. / rho;
-    Vector3d const u_node = (j + half_ext) * (inv_rho / to_lu);
-    out[0] = u_node[0], out[1] = u_node[1], out[2] = u_node[2], out[3] = inv_rho;
+      for (int l = 0; l < lanes; ++l)
+        n[i][l] = idx[l] >= 0 ? n_of[i][idx[l]] : 0.;
+    auto const [rho, jx, jy, jz] = node_moments(n, rho0);
+    Lanes8 const inv_rho = 1. / rho;
+    Lanes8 const f = inv_rho / to_lu;
+    Lanes8 const ux = (jx + half_ext[0]) * f, uy = (jy + half_ext[1]) * f,
+                 uz = (jz + half_ext[2]) * f;
+    for (int l = 0; l < count; ++l) {
+      double *const out = values + 4 * by_node[k0 + l];
+      if (idx[l] < 0)
+        out[0] = out[1] = out[2] = out[3] = 0.;
+      else
+        out[0] = ux[l], out[1] = uy[l], out[2] = uz[l], out[3] = inv_rho[l];
+    }
   });
   // Each rank interpolates at the positions it answers for. Their stencils
   // reach beyond its block only into the first layers of the next blocks:
