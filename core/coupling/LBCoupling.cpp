@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <type_traits>
 
 namespace cellflow::coupling {
 
@@ -90,33 +91,42 @@ std::vector<double> const &LBCoupling::gamma_table(Particles const &p) const {
 void LBCoupling::add_forces(Particles &p, lb::LBFluid &fluid, double dt, bool spread) const {
   bool const consistent = m_scheme == Scheme::consistent;
   auto const &gamma = gamma_table(p);
-  m_coupled.clear();
+  // The coupled particles: all of them, as a rule (then no list of them and
+  // no copy of their positions).
+  int const *type = p.type.data();
+  double const *xi_of = gamma.data();
+  int coupled = 0;
+#pragma omp simd reduction(+ : coupled)
   for (int i = 0; i < p.size(); ++i)
-    if (gamma[p.type[i]] > 0.)
-      m_coupled.push_back(i);
-  // the positions of the coupled particles (all of them, as a rule: no copy)
-  bool const all = static_cast<int>(m_coupled.size()) == p.size();
+    coupled += xi_of[type[i]] > 0.;
+  bool const all = coupled == p.size();
+  m_coupled.clear();
+  if (!all)
+    for (int i = 0; i < p.size(); ++i)
+      if (gamma[p.type[i]] > 0.)
+        m_coupled.push_back(i);
   m_pos.resize(all ? 0 : m_coupled.size());
   if (!all)
     parallel_for(static_cast<int>(m_coupled.size()),
                  [&](int k) { m_pos[k] = p.pos[m_coupled[k]]; });
+  auto const particle = [&](int k) { return all ? k : m_coupled[k]; };
   // each force is computed by the rank that interpolates there, which gives
   // it to the others
   fluid.interpolate_velocities(all ? p.pos : m_pos, consistent, m_u, consistent ? &m_self : nullptr,
                                false);
   int const *owner = fluid.answers().data();
-  int const n = static_cast<int>(m_coupled.size());
+  int const n = coupled;
   auto const &comm = communication::Communicator::world();
   bool const shared = comm.size() > 1;
   double const weight = dt / fluid.params().tau; // share of one LB step
-  m_force.resize(shared ? m_coupled.size() : 0);
-  m_reaction.resize(m_coupled.size());
+  m_force.resize(shared ? static_cast<std::size_t>(n) : 0);
+  m_reaction.resize(static_cast<std::size_t>(n));
   auto const add = [&](int k, Vector3d const &f) {
-    p.force[m_coupled[k]] += f;
+    p.force[particle(k)] += f;
     m_reaction[k] = -weight * f;
   };
   auto const force_of = [&](int k) {
-    int const i = m_coupled[k];
+    int const i = particle(k);
     double const xi = gamma[p.type[i]];
     Vector3d f = xi * (m_u[k] - p.vel[i]);
     if (consistent)
@@ -131,6 +141,26 @@ void LBCoupling::add_forces(Particles &p, lb::LBFluid &fluid, double dt, bool sp
     });
     comm.share_owned(m_force.data(), m_force.size(), owner);
     parallel_for(n, [&](int k) { add(k, m_force[k]); });
+  } else if (all) { // one rank, every particle coupled: the same on the raw arrays, vectorised
+    double *f = p.force.data()->data(), *reaction = m_reaction.data()->data();
+    double const *u = m_u.data()->data(), *v = p.vel.data()->data();
+    double const *self = m_self.data();
+    auto const loop = [&](auto consistent_scheme) {
+      parallel_for_simd(n, [=](int i) {
+        double const xi = xi_of[type[i]];
+        double const d = consistent_scheme ? 1. + 0.5 * xi * dt * self[i] : 1.;
+        for (int c = 0; c < 3; ++c) {
+          double const fc = consistent_scheme ? xi * (u[3 * i + c] - v[3 * i + c]) / d
+                                              : xi * (u[3 * i + c] - v[3 * i + c]);
+          f[3 * i + c] += fc;
+          reaction[3 * i + c] = -weight * fc;
+        }
+      });
+    };
+    if (consistent)
+      loop(std::true_type{});
+    else
+      loop(std::false_type{});
   } else { // one rank: every force is its own, added at once
     parallel_for(n, [&](int k) { add(k, force_of(k)); });
   }
