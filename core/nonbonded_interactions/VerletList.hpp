@@ -16,8 +16,27 @@ inline bool within_half_skin(std::vector<Vector3d> const &pos,
   int const n = static_cast<int>(pos.size());
   if (static_cast<int>(built_at.size()) != n)
     return false;
+  if (n == 0)
+    return true;
   double const limit2 = 0.25 * skin * skin;
-  return first_index(n, [&](int i) { return (pos[i] - built_at[i]).squaredNorm() > limit2; }) == n;
+  // one vectorised pass over the raw arrays (a Vector3d is three contiguous doubles)
+  double const *x = pos.data()->data(), *x0 = built_at.data()->data();
+  auto const moved = [=](int i) {
+    double const dx = x[3 * i] - x0[3 * i], dy = x[3 * i + 1] - x0[3 * i + 1],
+                 dz = x[3 * i + 2] - x0[3 * i + 2];
+    return static_cast<int>(dx * dx + dy * dy + dz * dz > limit2);
+  };
+  int far = 0;
+  if (run_parallel(n)) {
+#pragma omp parallel for simd reduction(| : far)
+    for (int i = 0; i < n; ++i)
+      far |= moved(i);
+  } else {
+#pragma omp simd reduction(| : far)
+    for (int i = 0; i < n; ++i)
+      far |= moved(i);
+  }
+  return far == 0;
 }
 
 } // namespace cellflow::nonbonded
