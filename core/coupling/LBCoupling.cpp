@@ -89,6 +89,8 @@ std::vector<double> const &LBCoupling::gamma_table(Particles const &p) const {
 }
 
 void LBCoupling::add_forces(Particles &p, lb::LBFluid &fluid, double dt, bool spread) const {
+  if (p.size() == 0)
+    return;
   bool const consistent = m_scheme == Scheme::consistent;
   auto const &gamma = gamma_table(p);
   // The coupled particles: all of them, as a rule (then no list of them and
@@ -133,35 +135,56 @@ void LBCoupling::add_forces(Particles &p, lb::LBFluid &fluid, double dt, bool sp
       f /= 1. + 0.5 * xi * dt * m_self[k];
     return f;
   };
-  if (shared) { // every rank gets every force from its owner, then adds them in order
-    int const me = comm.rank();
-    parallel_for(n, [&](int k) {
-      if (owner[k] == me)
-        m_force[k] = force_of(k);
-    });
-    comm.share_owned(m_force.data(), m_force.size(), owner);
-    parallel_for(n, [&](int k) { add(k, m_force[k]); });
-  } else if (all) { // one rank, every particle coupled: the same on the raw arrays, vectorised
-    double *f = p.force.data()->data(), *reaction = m_reaction.data()->data();
-    double const *u = m_u.data()->data(), *v = p.vel.data()->data();
-    double const *self = m_self.data();
-    auto const loop = [&](auto consistent_scheme) {
-      parallel_for_simd(n, [=](int i) {
-        double const xi = xi_of[type[i]];
-        double const d = consistent_scheme ? 1. + 0.5 * xi * dt * self[i] : 1.;
-        for (int c = 0; c < 3; ++c) {
-          double const fc = consistent_scheme ? xi * (u[3 * i + c] - v[3 * i + c]) / d
-                                              : xi * (u[3 * i + c] - v[3 * i + c]);
+  // Every particle coupled, as a rule: the loops on the raw arrays,
+  // vectorised (a Vector3d is three contiguous doubles).
+  double *f = p.force.data()->data(), *reaction = m_reaction.data()->data();
+  double const *u = m_u.data()->data(), *v = p.vel.data()->data(), *self = m_self.data();
+  // the forces of all particles, into @p out, or added to theirs
+  auto const all_forces = [&](auto consistent_scheme, double *out) {
+    parallel_for_simd(n, [=](int i) {
+      double const xi = xi_of[type[i]];
+      double const d = consistent_scheme ? 1. + 0.5 * xi * dt * self[i] : 1.;
+      for (int c = 0; c < 3; ++c) {
+        double const fc = consistent_scheme ? xi * (u[3 * i + c] - v[3 * i + c]) / d
+                                            : xi * (u[3 * i + c] - v[3 * i + c]);
+        if (out) {
+          out[3 * i + c] = fc;
+        } else {
           f[3 * i + c] += fc;
           reaction[3 * i + c] = -weight * fc;
         }
-      });
-    };
+      }
+    });
+  };
+  auto const forces = [&](double *out) {
     if (consistent)
-      loop(std::true_type{});
+      all_forces(std::true_type{}, out);
     else
-      loop(std::false_type{});
-  } else { // one rank: every force is its own, added at once
+      all_forces(std::false_type{}, out);
+  };
+  if (shared) { // every rank gets every force from its owner, then adds them in order
+    int const me = comm.rank();
+    if (all) { // (the others' forces, from the -0 velocities, are overwritten)
+      forces(m_force.data()->data());
+    } else {
+      parallel_for(n, [&](int k) {
+        if (owner[k] == me)
+          m_force[k] = force_of(k);
+      });
+    }
+    comm.share_owned(m_force.data(), m_force.size(), owner);
+    if (all) {
+      double const *shared_f = m_force.data()->data();
+      parallel_for_simd(3 * n, [=](int k) {
+        f[k] += shared_f[k];
+        reaction[k] = -weight * shared_f[k];
+      });
+    } else {
+      parallel_for(n, [&](int k) { add(k, m_force[k]); });
+    }
+  } else if (all) { // one rank: every force is its own, added at once
+    forces(nullptr);
+  } else {
     parallel_for(n, [&](int k) { add(k, force_of(k)); });
   }
   if (spread)
