@@ -135,12 +135,13 @@ void LBCoupling::add_forces(Particles &p, lb::LBFluid &fluid, double dt, bool sp
       f /= 1. + 0.5 * xi * dt * m_self[k];
     return f;
   };
-  // Every particle coupled, as a rule: the loops on the raw arrays,
+  // Every particle coupled, as a rule (n > 0): the loops on the raw arrays,
   // vectorised (a Vector3d is three contiguous doubles).
-  double *f = p.force.data()->data(), *reaction = m_reaction.data()->data();
-  double const *u = m_u.data()->data(), *v = p.vel.data()->data(), *self = m_self.data();
+  auto const raw = [](auto &vectors) { return vectors.data()->data(); };
   // the forces of all particles, into @p out, or added to theirs
   auto const all_forces = [&](auto consistent_scheme, double *out) {
+    double *f = raw(p.force), *reaction = raw(m_reaction);
+    double const *u = raw(m_u), *v = raw(p.vel), *self = m_self.data();
     parallel_for_simd(n, [=](int i) {
       double const xi = xi_of[type[i]];
       double const d = consistent_scheme ? 1. + 0.5 * xi * dt * self[i] : 1.;
@@ -165,7 +166,7 @@ void LBCoupling::add_forces(Particles &p, lb::LBFluid &fluid, double dt, bool sp
   if (shared) { // every rank gets every force from its owner, then adds them in order
     int const me = comm.rank();
     if (all) { // (the others' forces, from the -0 velocities, are overwritten)
-      forces(m_force.data()->data());
+      forces(raw(m_force));
     } else {
       parallel_for(n, [&](int k) {
         if (owner[k] == me)
@@ -174,7 +175,8 @@ void LBCoupling::add_forces(Particles &p, lb::LBFluid &fluid, double dt, bool sp
     }
     comm.share_owned(m_force.data(), m_force.size(), owner);
     if (all) {
-      double const *shared_f = m_force.data()->data();
+      double *f = raw(p.force), *reaction = raw(m_reaction);
+      double const *shared_f = raw(m_force);
       parallel_for_simd(3 * n, [=](int k) {
         f[k] += shared_f[k];
         reaction[k] = -weight * shared_f[k];
