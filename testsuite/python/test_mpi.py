@@ -188,19 +188,22 @@ def test_membrane_forces_split_over_ranks_are_bit_identical(serial_cells, grid, 
                                                             tmp_path):
     # Three cells (42, 92 and 30 nodes) and a free particle with an external
     # force: each rank computes the membranes of its cells (contiguous ids;
-    # with 3 ranks the middle one has none), and a sum over the ranks in
-    # which every entry is non-zero on one rank only gives every rank all
-    # forces, exactly. A cell computed twice, or an external force kept by
-    # two ranks, would double forces; a cell left out would lose its own.
+    # with 3 ranks the middle one has none), and every rank gets each force
+    # from the rank that computed it (Communicator::share_owned; rank 0 keeps
+    # the free particle's force, which comes first: the owners are in rank
+    # order and the forces are gathered in place). A cell that its rank
+    # leaves out, or a force taken from the wrong rank, loses forces.
     # Two of the cells are in membrane contact: each rank searches the
     # contacts of its share of the cells and evaluates a share of the
     # candidates, and both are joined in rank order (a rank that kept only
     # its own would lose forces).
     # Each coupling force is computed by one rank, the owner of the lowest
-    # node of the particle's stencil, and summed with -0 from the others; its
+    # node of the particle's stencil, and shared from it likewise (owners
+    # mixed in runs, packed and unpacked run by run); its
     # stencil reaches into the next blocks (on the 2 x 1 x 2 grid, also into
     # the diagonal one), whose owners send the values of their first layers.
-    # A value not sent, or a force computed twice, changes the trajectories.
+    # A value not sent, or a force taken from the wrong rank, changes the
+    # trajectories.
     # The interpolated velocities at the end (get_interpolated_velocity, one
     # rank each and a sum) are those of one rank on every rank.
     reference = serial_cells(scheme)
