@@ -937,12 +937,14 @@ void LBFluid::build_stencils(std::vector<Vector3d> const &pos) {
   st.owner.assign(pos.size(), 0);
   st.touches.assign(pos.size(), 1);
   // The 8 nodes around each position (node i has its centre at (i + 1/2) agrid)
-  // and their trilinear weights, renormalised over the fluid nodes, as 8-lane
-  // vectors, one lane per node (GCC 12 does not vectorise the loop over the
-  // particles; the body is inlined by force, which it no longer is at this
-  // size otherwise). A stencil whose 8 nodes are all fluid, as nearly all
-  // are, needs one bit (m_fluid_stencil) instead of 8 lookups. The total adds
-  // the weights in node order, as a loop over the nodes did.
+  // and their trilinear weights, renormalised over the fluid nodes: for one
+  // particle as 8-lane vectors, one lane per node (one(); GCC 12 does not
+  // vectorise the loop over the particles, and the body is inlined by force,
+  // which it no longer is at this size otherwise), and for eight particles at
+  // once with one lane per particle where that is possible (eight()). A
+  // stencil whose 8 nodes are all fluid, as nearly all are, needs one bit
+  // (m_fluid_stencil) instead of 8 lookups. The total adds the weights in
+  // node order, as a loop over the nodes did.
   // Indices are those of the whole lattice (x fastest). With several ranks,
   // only the particles whose stencils touch this rank's block get theirs
   // (the others' entries are -1: no node, weight 0); every rank finds every
@@ -964,54 +966,130 @@ void LBFluid::build_stencils(std::vector<Vector3d> const &pos) {
             *rank_z = m_rank_coord[2].data();
   int const grid_x = m_rank_grid[0], grid_y = m_rank_grid[1];
   double const *xs = pos.data()->data(); // a Vector3d is three contiguous doubles
-  parallel_for(
-      n, [=](int p) __attribute__((always_inline)) {
-        double const s0 = xs[3 * p] * inv_agrid - 0.5, s1 = xs[3 * p + 1] * inv_agrid - 0.5,
-                     s2 = xs[3 * p + 2] * inv_agrid - 0.5;
-        double const f0 = std::floor(s0), f1 = std::floor(s1), f2 = std::floor(s2);
-        // periodic image of the lower node
-        int const b0 = periodic_image(f0, nx), b1 = periodic_image(f1, ny),
-                  b2 = periodic_image(f2, nz);
-        int const c0 = b0 + 1 == nx ? 0 : b0 + 1, c1 = b1 + 1 == ny ? 0 : b1 + 1,
-                  c2 = b2 + 1 == nz ? 0 : b2 + 1; // the upper node
-        std::int32_t const x[2] = {b0, c0};
-        std::int32_t const y[2] = {sy * b1, sy * c1};
-        std::int32_t const z[2] = {sz * b2, sz * c2};
-        if (split) {
-          owner[p] = rank_x[b0] + grid_x * (rank_y[b1] + grid_y * rank_z[b2]);
-          touches[p] = (in_x[b0] | in_x[c0]) & (in_y[b1] | in_y[c1]) & (in_z[b2] | in_z[c2]);
-          if (!touches[p]) {
-            Index8 const none = {-1, -1, -1, -1, -1, -1, -1, -1};
-            Lanes8 const zero = {};
-            std::memcpy(index + 8 * p, &none, sizeof none);
-            std::memcpy(weight + 8 * p, &zero, sizeof zero);
-            total_out[p] = 1.; // its ranks check it
-            return;
-          }
-        }
-        // the 8 nodes as the lanes of one vector, node k = dx + 2 dy + 4 dz
-        double const ux = s0 - f0, uy = s1 - f1, uz = s2 - f2;
-        double const vx = 1. - ux, vy = 1. - uy, vz = 1. - uz;
-        Lanes8 const wx = {vx, ux, vx, ux, vx, ux, vx, ux}, wy = {vy, vy, uy, uy, vy, vy, uy, uy},
-                     wz = {vz, vz, vz, vz, uz, uz, uz, uz};
-        Index8 const idx = Index8{x[0], x[1], x[0], x[1], x[0], x[1], x[0], x[1]} +
-                           Index8{y[0], y[0], y[1], y[1], y[0], y[0], y[1], y[1]} +
-                           Index8{z[0], z[0], z[0], z[0], z[1], z[1], z[1], z[1]};
-        Lanes8 w = wx * wy * wz;
-        if (!is_fluid_bit(stencil_bits, x[0] + y[0] + z[0])) { // 0 on a boundary node
-          Mask8 fluid;
-          for (int k = 0; k < 8; ++k)
-            fluid[k] = is_fluid_bit(fluid_bits, idx[k]) ? -1 : 0;
-          Lanes8 const zero = {};
-          w = fluid ? w : zero;
-        }
-        double const total = ((((((w[0] + w[1]) + w[2]) + w[3]) + w[4]) + w[5]) + w[6]) + w[7];
-        double const inv_total = total > 1e-12 ? 1. / total : 0.;
-        std::memcpy(index + 8 * p, &idx, sizeof idx);
-        Lanes8 const normalised = w * inv_total;
-        std::memcpy(weight + 8 * p, &normalised, sizeof normalised);
-        total_out[p] = total;
-      });
+  auto const no_nodes = [=](int p) {     // a particle whose stencil misses this rank's block
+    Index8 const none = {-1, -1, -1, -1, -1, -1, -1, -1};
+    Lanes8 const zero = {};
+    std::memcpy(index + 8 * p, &none, sizeof none);
+    std::memcpy(weight + 8 * p, &zero, sizeof zero);
+    total_out[p] = 1.; // its ranks check it
+  };
+  auto const one = [=](int p) __attribute__((always_inline)) {
+    double const s0 = xs[3 * p] * inv_agrid - 0.5, s1 = xs[3 * p + 1] * inv_agrid - 0.5,
+                 s2 = xs[3 * p + 2] * inv_agrid - 0.5;
+    double const f0 = std::floor(s0), f1 = std::floor(s1), f2 = std::floor(s2);
+    // periodic image of the lower node
+    int const b0 = periodic_image(f0, nx), b1 = periodic_image(f1, ny), b2 = periodic_image(f2, nz);
+    int const c0 = b0 + 1 == nx ? 0 : b0 + 1, c1 = b1 + 1 == ny ? 0 : b1 + 1,
+              c2 = b2 + 1 == nz ? 0 : b2 + 1; // the upper node
+    std::int32_t const x[2] = {b0, c0};
+    std::int32_t const y[2] = {sy * b1, sy * c1};
+    std::int32_t const z[2] = {sz * b2, sz * c2};
+    if (split) {
+      owner[p] = rank_x[b0] + grid_x * (rank_y[b1] + grid_y * rank_z[b2]);
+      touches[p] = (in_x[b0] | in_x[c0]) & (in_y[b1] | in_y[c1]) & (in_z[b2] | in_z[c2]);
+      if (!touches[p]) {
+        no_nodes(p);
+        return;
+      }
+    }
+    // the 8 nodes as the lanes of one vector, node k = dx + 2 dy + 4 dz
+    double const ux = s0 - f0, uy = s1 - f1, uz = s2 - f2;
+    double const vx = 1. - ux, vy = 1. - uy, vz = 1. - uz;
+    Lanes8 const wx = {vx, ux, vx, ux, vx, ux, vx, ux}, wy = {vy, vy, uy, uy, vy, vy, uy, uy},
+                 wz = {vz, vz, vz, vz, uz, uz, uz, uz};
+    Index8 const idx = Index8{x[0], x[1], x[0], x[1], x[0], x[1], x[0], x[1]} +
+                       Index8{y[0], y[0], y[1], y[1], y[0], y[0], y[1], y[1]} +
+                       Index8{z[0], z[0], z[0], z[0], z[1], z[1], z[1], z[1]};
+    Lanes8 w = wx * wy * wz;
+    if (!is_fluid_bit(stencil_bits, x[0] + y[0] + z[0])) { // 0 on a boundary node
+      Mask8 fluid;
+      for (int k = 0; k < 8; ++k)
+        fluid[k] = is_fluid_bit(fluid_bits, idx[k]) ? -1 : 0;
+      Lanes8 const zero = {};
+      w = fluid ? w : zero;
+    }
+    double const total = ((((((w[0] + w[1]) + w[2]) + w[3]) + w[4]) + w[5]) + w[6]) + w[7];
+    double const inv_total = total > 1e-12 ? 1. / total : 0.;
+    std::memcpy(index + 8 * p, &idx, sizeof idx);
+    Lanes8 const normalised = w * inv_total;
+    std::memcpy(weight + 8 * p, &normalised, sizeof normalised);
+    total_out[p] = total;
+  };
+  // Eight particles at a time, one per lane (the same operations as one()):
+  // when all eight lie in the box, touch this rank's block and have all-fluid
+  // stencils, as nearly all do; one() takes the others.
+  auto const eight = [=](int g) __attribute__((always_inline)) {
+    int const p0 = 8 * g;
+    Lanes8 s[3], f[3];
+    for (int d = 0; d < 3; ++d)
+      for (int l = 0; l < 8; ++l) {
+        s[d][l] = xs[3 * (p0 + l) + d] * inv_agrid - 0.5;
+        f[d][l] = std::floor(s[d][l]);
+      }
+    int const n_of[3] = {nx, ny, nz};
+    bool inside = true;
+    for (int d = 0; d < 3; ++d)
+      for (int l = 0; l < 8; ++l)
+        inside = inside && f[d][l] >= 0. && f[d][l] < n_of[d];
+    if (!inside) {
+      for (int l = 0; l < 8; ++l)
+        one(p0 + l);
+      return;
+    }
+    Index8 b[3], c[3];
+    for (int d = 0; d < 3; ++d) {
+      b[d] = __builtin_convertvector(f[d], Index8);
+      c[d] = b[d] + 1 == n_of[d] ? 0 : b[d] + 1;
+    }
+    Index8 const y0 = sy * b[1], y1 = sy * c[1], z0 = sz * b[2], z1 = sz * c[2];
+    Index8 const lowest = b[0] + y0 + z0;
+    bool fluid = true;
+    for (int l = 0; l < 8; ++l)
+      fluid = fluid && is_fluid_bit(stencil_bits, lowest[l]);
+    int touching = 8;
+    if (split) { // as one(): the owner, and no nodes where the stencil misses the block
+      touching = 0;
+      for (int l = 0; l < 8; ++l) {
+        int const p = p0 + l;
+        owner[p] = rank_x[b[0][l]] + grid_x * (rank_y[b[1][l]] + grid_y * rank_z[b[2][l]]);
+        touches[p] = (in_x[b[0][l]] | in_x[c[0][l]]) & (in_y[b[1][l]] | in_y[c[1][l]]) &
+                     (in_z[b[2][l]] | in_z[c[2][l]]);
+        touching += touches[p];
+        if (!touches[p])
+          no_nodes(p);
+      }
+    }
+    if (touching == 0)
+      return;
+    if (!fluid || touching < 8) {
+      for (int l = 0; l < 8; ++l)
+        if (touches[p0 + l])
+          one(p0 + l);
+      return;
+    }
+    Lanes8 const ux = s[0] - f[0], uy = s[1] - f[1], uz = s[2] - f[2];
+    Lanes8 const vx = 1. - ux, vy = 1. - uy, vz = 1. - uz;
+    Lanes8 w[8]; // w[k]: node k = dx + 2 dy + 4 dz of each lane's stencil
+    Index8 idx[8];
+    for (int k = 0; k < 8; ++k) {
+      w[k] = ((k & 1) ? ux : vx) * ((k & 2) ? uy : vy) * ((k & 4) ? uz : vz);
+      idx[k] = ((k & 1) ? c[0] : b[0]) + ((k & 2) ? y1 : y0) + ((k & 4) ? z1 : z0);
+    }
+    Lanes8 const total = ((((((w[0] + w[1]) + w[2]) + w[3]) + w[4]) + w[5]) + w[6]) + w[7];
+    Lanes8 const zero = {};
+    Lanes8 const inv_total = total > 1e-12 ? 1. / total : zero;
+    for (int l = 0; l < 8; ++l) {
+      int const p = p0 + l;
+      for (int k = 0; k < 8; ++k) {
+        index[8 * p + k] = idx[k][l];
+        weight[8 * p + k] = w[k][l] * inv_total[l];
+      }
+      total_out[p] = total[l];
+    }
+  };
+  parallel_for(n / 8, eight);
+  for (int p = n / 8 * 8; p < n; ++p)
+    one(p);
   int solid = first_index(n, [&](int p) { return !(m_stencil_total[p] > 1e-12); });
   if (split) // found by the ranks its stencil touches: the first on every rank
     solid = communication::Communicator::world().min(solid);

@@ -190,6 +190,33 @@ def test_interpolated_velocity_is_exact_for_a_linear_field():
         lbf.get_interpolated_velocity([1.0, 2.0])
 
 
+def test_interpolation_of_many_points_is_that_of_each_point_alone():
+    # The stencils of eight particles at a time are built one per vector lane
+    # when all eight lie in the box and have all-fluid stencils, and one by
+    # one otherwise (a single point always is). A random field, so that every
+    # node's weight shows: the whole array must give each point's own value,
+    # bit for bit, for blocks of eight inside the box, next to a wall, at the
+    # periodic edges and outside the box (periodic images).
+    system, lbf = make_fluid([8, 8, 10], agrid=1.0, tau=0.1, kinematic_viscosity=1.0)
+    lbf.add_boundary(cellflow.shapes.Wall(normal=[0, 0, 1], dist=1.0))
+    rng = np.random.default_rng(7)
+    fluid = ~np.array([[[lbf[i, j, k].is_boundary for k in range(10)] for j in range(8)]
+                       for i in range(8)])
+    u = rng.uniform(-0.01, 0.01, size=(8, 8, 10, 3)) * fluid[..., None]
+    lbf[:, :, :].velocity = u
+    inside = rng.uniform([0, 0, 3], [8, 8, 9], size=(16, 3))
+    wall = rng.uniform([0, 0, 1.2], [8, 8, 2.0], size=(8, 3))
+    edges = rng.uniform([7.6, 7.6, 9.6], [8.0, 8.0, 10.0], size=(8, 3))
+    outside = inside[:8] + [[-8.0, 16.0, 40.0]]
+    pos = np.concatenate([inside, wall, edges, outside, inside[:3]])
+    together = lbf.get_interpolated_velocity(pos)
+    alone = np.array([lbf.get_interpolated_velocity(x) for x in pos])
+    assert np.array_equal(together, alone)
+    # the images, to the rounding of the shifted positions
+    np.testing.assert_allclose(together[32:40], together[:8], rtol=0, atol=1e-15)
+    assert np.abs(together[:16]).min() > 0.  # every point moves
+
+
 def test_parameters_near_the_limits_of_the_scheme_warn():
     import warnings
     from cellflow.lb import LBAccuracyWarning
