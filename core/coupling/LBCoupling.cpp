@@ -111,83 +111,76 @@ void LBCoupling::add_forces(Particles &p, lb::LBFluid &fluid, double dt, bool sp
   if (!all)
     parallel_for(static_cast<int>(m_coupled.size()),
                  [&](int k) { m_pos[k] = p.pos[m_coupled[k]]; });
-  auto const particle = [&](int k) { return all ? k : m_coupled[k]; };
   // each force is computed by the rank that interpolates there, which gives
   // it to the others
   fluid.interpolate_velocities(all ? p.pos : m_pos, consistent, m_u, consistent ? &m_self : nullptr,
                                false);
-  int const *owner = fluid.answers().data();
   int const n = coupled;
   auto const &comm = communication::Communicator::world();
   bool const shared = comm.size() > 1;
   double const weight = dt / fluid.params().tau; // share of one LB step
   m_force.resize(shared ? static_cast<std::size_t>(n) : 0);
   m_reaction.resize(static_cast<std::size_t>(n));
-  auto const add = [&](int k, Vector3d const &f) {
-    p.force[particle(k)] += f;
-    m_reaction[k] = -weight * f;
-  };
-  auto const force_of = [&](int k) {
-    int const i = particle(k);
-    double const xi = gamma[p.type[i]];
-    Vector3d f = xi * (m_u[k] - p.vel[i]);
-    if (consistent)
-      f /= 1. + 0.5 * xi * dt * m_self[k];
-    return f;
-  };
-  // Every particle coupled, as a rule (n > 0): the loops on the raw arrays,
-  // vectorised (a Vector3d is three contiguous doubles).
-  auto const raw = [](auto &vectors) { return vectors.data()->data(); };
-  // the forces of all particles, into @p out, or added to theirs
-  auto const all_forces = [&](auto consistent_scheme, double *out) {
+  if (n > 0) {
+    // Passes over the coupled particles k (particle i = k when all are
+    // coupled, else m_coupled[k]) on the raw arrays (a Vector3d is three
+    // contiguous doubles), vectorised when all are. Their forces go into
+    // @p out, or are added to theirs (with the reaction for the fluid).
+    auto const raw = [](auto &vectors) { return vectors.data()->data(); };
     double *f = raw(p.force), *reaction = raw(m_reaction);
     double const *u = raw(m_u), *v = raw(p.vel), *self = m_self.data();
-    parallel_for_simd(n, [=](int i) {
-      double const xi = xi_of[type[i]];
-      double const d = consistent_scheme ? 1. + 0.5 * xi * dt * self[i] : 1.;
-      for (int c = 0; c < 3; ++c) {
-        double const fc = consistent_scheme ? xi * (u[3 * i + c] - v[3 * i + c]) / d
-                                            : xi * (u[3 * i + c] - v[3 * i + c]);
-        if (out) {
-          out[3 * i + c] = fc;
-        } else {
-          f[3 * i + c] += fc;
-          reaction[3 * i + c] = -weight * fc;
+    int const *list = m_coupled.data();
+    auto const pass = [&](auto every, auto consistent_scheme, double *out) {
+      parallel_for_simd(n, [=](int k) {
+        int const i = every ? k : list[k];
+        double const xi = xi_of[type[i]];
+        double const d = consistent_scheme ? 1. + 0.5 * xi * dt * self[k] : 1.;
+        for (int c = 0; c < 3; ++c) {
+          double const fc = consistent_scheme ? xi * (u[3 * k + c] - v[3 * i + c]) / d
+                                              : xi * (u[3 * k + c] - v[3 * i + c]);
+          if (out) {
+            out[3 * k + c] = fc;
+          } else {
+            f[3 * i + c] += fc;
+            reaction[3 * k + c] = -weight * fc;
+          }
         }
-      }
-    });
-  };
-  auto const forces = [&](double *out) {
-    if (consistent)
-      all_forces(std::true_type{}, out);
-    else
-      all_forces(std::false_type{}, out);
-  };
-  if (shared) { // every rank gets every force from its owner, then adds them in order
-    int const me = comm.rank();
-    if (all) { // (the others' forces, from the -0 velocities, are overwritten)
+      });
+    };
+    auto const forces = [&](double *out) { // (the flags as types: no branch in the loops)
+      auto const with = [&](auto every) {
+        if (consistent)
+          pass(every, std::true_type{}, out);
+        else
+          pass(every, std::false_type{}, out);
+      };
+      if (all)
+        with(std::true_type{});
+      else
+        with(std::false_type{});
+    };
+    if (shared) {
+      // Every rank gets every force from its owner, then adds them in order.
+      // (The others' forces, computed here from -0 velocities, are overwritten.)
       forces(raw(m_force));
-    } else {
-      parallel_for(n, [&](int k) {
-        if (owner[k] == me)
-          m_force[k] = force_of(k);
-      });
-    }
-    comm.share_owned(m_force.data(), m_force.size(), owner);
-    if (all) {
-      double *f = raw(p.force), *reaction = raw(m_reaction);
+      comm.share_owned(m_force.data(), m_force.size(), fluid.answers().data());
       double const *shared_f = raw(m_force);
-      parallel_for_simd(3 * n, [=](int k) {
-        f[k] += shared_f[k];
-        reaction[k] = -weight * shared_f[k];
-      });
-    } else {
-      parallel_for(n, [&](int k) { add(k, m_force[k]); });
+      if (all) { // as one array of 3n doubles
+        parallel_for_simd(3 * n, [=](int k) {
+          f[k] += shared_f[k];
+          reaction[k] = -weight * shared_f[k];
+        });
+      } else {
+        parallel_for(n, [=](int k) {
+          for (int c = 0; c < 3; ++c) {
+            f[3 * list[k] + c] += shared_f[3 * k + c];
+            reaction[3 * k + c] = -weight * shared_f[3 * k + c];
+          }
+        });
+      }
+    } else { // one rank: every force is its own, added at once
+      forces(nullptr);
     }
-  } else if (all) { // one rank: every force is its own, added at once
-    forces(nullptr);
-  } else {
-    parallel_for(n, [&](int k) { add(k, force_of(k)); });
   }
   if (spread)
     fluid.spread_forces(m_reaction);

@@ -21,22 +21,11 @@ inline bool within_half_skin(std::vector<Vector3d> const &pos,
   double const limit2 = 0.25 * skin * skin;
   // one vectorised pass over the raw arrays (a Vector3d is three contiguous doubles)
   double const *x = pos.data()->data(), *x0 = built_at.data()->data();
-  auto const moved = [=](int i) {
+  return !any_simd(n, [=](std::ptrdiff_t i) {
     double const dx = x[3 * i] - x0[3 * i], dy = x[3 * i + 1] - x0[3 * i + 1],
                  dz = x[3 * i + 2] - x0[3 * i + 2];
-    return static_cast<int>(dx * dx + dy * dy + dz * dz > limit2);
-  };
-  int far = 0;
-  if (run_parallel(n)) {
-#pragma omp parallel for simd reduction(| : far)
-    for (int i = 0; i < n; ++i)
-      far |= moved(i);
-  } else {
-#pragma omp simd reduction(| : far)
-    for (int i = 0; i < n; ++i)
-      far |= moved(i);
-  }
-  return far == 0;
+    return dx * dx + dy * dy + dz * dz > limit2;
+  });
 }
 
 } // namespace cellflow::nonbonded

@@ -84,6 +84,29 @@ template <typename Pred> int first_index(int n, Pred &&pred) {
   return first;
 }
 
+/// Whether @p pred(k) holds for any k in [0, n): one vectorised pass over all
+/// of them (no early exit; shared among the threads if run_parallel(n)), for
+/// tests that nearly always fail everywhere. The pass calls a private copy
+/// of @p pred (see parallel_for_simd()).
+template <typename Pred> bool any_simd(std::ptrdiff_t n, Pred &&pred) {
+  int any = 0;
+  if (run_parallel(n)) {
+#pragma omp parallel reduction(| : any)
+    {
+      std::decay_t<Pred> test = pred;
+#pragma omp for simd schedule(static)
+      for (std::ptrdiff_t k = 0; k < n; ++k)
+        any |= static_cast<int>(test(k));
+    }
+  } else {
+    std::decay_t<Pred> test = pred;
+#pragma omp simd reduction(| : any)
+    for (std::ptrdiff_t k = 0; k < n; ++k)
+      any |= static_cast<int>(test(k));
+  }
+  return any != 0;
+}
+
 /// The first of the vectors @p v with a component that is not within
 /// [-bound, bound] (NaN never is; bound = DBL_MAX finds exactly the
 /// non-finite ones), or v.size() if none. A vectorised test of all of them
@@ -94,17 +117,7 @@ inline int first_not_within(std::vector<Vector3d> const &v, double bound) {
     return 0;
   double const *x = v.front().data(); // a Vector3d is three contiguous doubles
   std::ptrdiff_t const count = 3 * static_cast<std::ptrdiff_t>(n);
-  int outside = 0;
-  if (run_parallel(n)) {
-#pragma omp parallel for simd reduction(| : outside)
-    for (std::ptrdiff_t k = 0; k < count; ++k)
-      outside |= !(std::abs(x[k]) <= bound);
-  } else {
-#pragma omp simd reduction(| : outside)
-    for (std::ptrdiff_t k = 0; k < count; ++k)
-      outside |= !(std::abs(x[k]) <= bound);
-  }
-  if (!outside)
+  if (!any_simd(count, [=](std::ptrdiff_t k) { return !(std::abs(x[k]) <= bound); }))
     return n;
   for (std::ptrdiff_t k = 0; k < count; ++k)
     if (!(std::abs(x[k]) <= bound))
