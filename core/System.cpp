@@ -6,6 +6,7 @@
 #include "utils/parallel.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cfloat>
 #include <cmath>
 #include <sstream>
@@ -204,16 +205,43 @@ void System::add_membrane_forces() {
       std::lower_bound(cell_rank.begin(), cell_rank.end(), comm.rank()) - cell_rank.begin());
   auto const end = static_cast<int>(
       std::upper_bound(cell_rank.begin(), cell_rank.end(), comm.rank()) - cell_rank.begin());
-  auto const membrane = [&](int id) {
-    bonded::add_forces(m_cells[id].type->interactions(), cell_view(id));
+  // Consecutive cells of one type go in batches of CellBatch::lanes, one cell
+  // per vector lane (bit for bit the forces of one cell at a time), the rest
+  // one by one: a task is a batch's first cell, or -1 - id for one cell.
+  constexpr int lanes = bonded::CellBatch::lanes;
+  m_membrane_tasks.clear();
+  for (int id = first; id < end;) {
+    int run_end = id + 1;
+    while (run_end < end && m_cells[run_end].type == m_cells[id].type)
+      ++run_end;
+    for (; id + lanes <= run_end; id += lanes)
+      m_membrane_tasks.push_back(id);
+    for (; id < run_end; ++id)
+      m_membrane_tasks.push_back(-1 - id);
+  }
+  auto const membrane = [&](int task) {
+    int const id = task >= 0 ? task : -1 - task;
+    auto const &terms = m_cells[id].type->interactions();
+    if (task < 0) {
+      bonded::add_forces(terms, cell_view(id));
+      return;
+    }
+    static_assert(lanes == 8, "one view per lane below");
+    std::array<bonded::CellView, lanes> const views{
+        cell_view(id),     cell_view(id + 1), cell_view(id + 2), cell_view(id + 3),
+        cell_view(id + 4), cell_view(id + 5), cell_view(id + 6), cell_view(id + 7)};
+    bonded::CellBatch const batch(views.data(), bonded::uses_velocities(terms));
+    bonded::add_forces(terms, batch);
+    batch.store_forces();
   };
-  if (end - first > 1 && omp_get_max_threads() > 1) {
+  int const n_tasks = static_cast<int>(m_membrane_tasks.size());
+  if (n_tasks > 1 && omp_get_max_threads() > 1) {
 #pragma omp parallel for schedule(dynamic)
-    for (int id = first; id < end; ++id)
-      membrane(id);
+    for (int t = 0; t < n_tasks; ++t)
+      membrane(m_membrane_tasks[t]);
   } else {
-    for (int id = first; id < end; ++id)
-      membrane(id);
+    for (int t = 0; t < n_tasks; ++t)
+      membrane(m_membrane_tasks[t]);
   }
   if (comm.size() == 1 || n_cells() == 0) // (the same on every rank)
     return;

@@ -133,7 +133,8 @@ private:
   std::optional<Langevin> m_langevin;
   std::optional<coupling::LBCoupling> m_lb_coupling;
   bool m_forces_valid = false;
-  std::vector<int> m_force_owner; ///< per particle, the rank that computes its membrane forces
+  std::vector<int> m_force_owner;    ///< per particle, the rank that computes its membrane forces
+  std::vector<int> m_membrane_tasks; ///< add_membrane_forces()'s batches and single cells
 };
 
 } // namespace cellflow

@@ -46,6 +46,12 @@ void OifGlobalForces::add_forces(CellView const &cell, TriangleSums &triangles) 
   terms.beta += -kv * volume_strain / 6.;
 }
 
+void OifGlobalForces::add_forces(CellBatch const &batch, TriangleSums *triangles) const {
+  // S and V by each cell's own sum, bit for bit those of one cell
+  for (int l = 0; l < CellBatch::lanes; ++l)
+    add_forces(batch.cells[l], triangles[l]);
+}
+
 void OifGlobalForces::add_forces(CellView const &cell) const {
   TriangleSums triangles;
   add_forces(cell, triangles);

@@ -27,6 +27,9 @@ struct OifGlobalForces {
   void add_forces(CellView const &cell) const;
   /// Adds the terms to @p triangles, for a pass shared with other terms.
   void add_forces(CellView const &cell, TriangleSums &triangles) const;
+  /// The same on each cell of @p batch, cell l's triangle terms in @p triangles[l].
+  void add_forces(CellBatch const &batch, TriangleSums *triangles) const;
+  bool uses_velocities() const { return false; }
   /// kv (V - V0)^2/(2 V0) plus kag (S - S0)^2/(4 S0), the global area's
   /// potential, with AreaForces::gradient, or kag (S - S0)^2/(2 S0) for
   /// monitoring with ESPResSo's force, which has none.

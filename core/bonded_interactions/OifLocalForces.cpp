@@ -49,77 +49,88 @@ inline V3 select(bool c, V3 const &a, V3 const &b) {
   return {c ? a.x : b.x, c ? a.y : b.y, c ? a.z : b.z};
 }
 
-/// Stretching, bending and membrane viscosity, edge by edge (Visc: kvisc > 0).
-template <bool Visc> void add_edge_forces(OifLocalForces const &moduli, CellView const &cell) {
-  auto const &edges = cell.mesh.edges();
-  auto const &ref = cell.reference;
-  double const *xs = cell.pos[0].data(); // Vector3d is three contiguous doubles
-  double const *vs = cell.vel[0].data();
+/// Stretching, bending and membrane viscosity, edge by edge (Visc: kvisc > 0),
+/// on one cell (L = 1) or a batch.
+template <int L, bool Visc>
+void add_edge_forces(OifLocalForces const &moduli, Lanes<L> const &cells) {
+  auto const &edges = cells.mesh.edges();
+  auto const &ref = cells.reference;
+  double const *xs = cells.x, *vs = cells.v;
   double const *l0s = ref.edge_length.data(), *phi0s = ref.edge_angle.data();
   // the moduli as locals: the stores cannot alias them
   double const ks_ = moduli.ks, kslin_ = moduli.kslin, kb_ = moduli.kb, kvisc_ = moduli.kvisc;
   V3 const zero{0., 0., 0.};
   int const n = static_cast<int>(edges.size());
-  double *const out = item_forces(12 * static_cast<std::size_t>(n)); // fa, fb, fc, fd (x, y, z)
+  double *const out = item_forces(12 * L * static_cast<std::size_t>(n)); // fa, fb, fc, fd
   oif::Edge const *edge = edges.data();
   // Every term is computed on every lane and switched off by a select on a
   // lane's own value: GCC vectorises no select on a loop-invariant flag,
   // and a select around arithmetic only without -ftrapping-math (see
   // CMakeLists.txt).
-#pragma omp simd
-  for (int k = 0; k < n; ++k) {
-    oif::Edge const e = edge[k];
-    V3 const a = load(xs, e.a), b = load(xs, e.b), c = load(xs, e.c), d = load(xs, e.d);
-    V3 const bc = b - c;
-    double const length = std::sqrt(dot(bc, bc));
-    double const inv_length = 1. / length;
-    // stretching: F_b = -(ks kappa(L/L0) or kslin) (L - L0) (b - c)/L (one
-    // of ks and kslin is 0; both are when the term is off)
-    double const l0 = l0s[k];
-    double const stiffness = ks_ * OifLocalForces::neo_hookean_kappa(length / l0) + kslin_;
-    double const s_on = -stiffness * (length - l0) * inv_length;
-    double const s = stiffness != 0. ? s_on : 0.;
-    // bending: n1 = (a - b) x (c - b) and n2 = (c - b) x (d - b), the
-    // triangle normals of the angle, also give the gradient of phi
-    V3 const cb = c - b;
-    V3 const n1 = cross(a - b, cb), n2 = cross(cb, d - b);
-    V3 const n12 = cross(n1, n2);
-    double const theta = atan2_upper(std::sqrt(dot(n12, n12)), dot(n1, n2));
-    double const phi = dot(n1, d - a) < 0. ? pi + theta : pi - theta; // dihedral_angle()
-    double const fac = kb_ * (phi - phi0s[k]);
-    bool const bend = fac != 0.; // off: no bending forces, even on a zero-area triangle
-    double const g1 = fac / dot(n1, n1), g2 = fac / dot(n2, n2);
-    double const h1 = g1 * inv_length, h2 = g2 * inv_length;
-    // membrane viscosity: F_b = kvisc [(b - c).(v_c - v_b)/L^2] (b - c)
-    double v = 0.;
-    if constexpr (Visc)
-      v = kvisc_ * dot(bc, load(vs, e.c) - load(vs, e.b)) * inv_length * inv_length;
-    V3 const fa = select(bend, (g1 * length) * n1, zero);
-    V3 const fd = select(bend, (g2 * length) * n2, zero);
-    V3 const fb_bend = select(bend, (h1 * dot(bc, a - c)) * n1 + (h2 * dot(bc, d - c)) * n2, zero);
-    V3 const fc_bend = select(bend, (h1 * dot(bc, b - a)) * n1 + (h2 * dot(bc, b - d)) * n2, zero);
-    V3 const pair = (s + v) * bc;
-    V3 const fb = pair - fb_bend;
-    V3 const fc = zero - pair - fc_bend;
-    out[k] = fa.x, out[n + k] = fa.y, out[2 * n + k] = fa.z;
-    out[3 * n + k] = fb.x, out[4 * n + k] = fb.y, out[5 * n + k] = fb.z;
-    out[6 * n + k] = fc.x, out[7 * n + k] = fc.y, out[8 * n + k] = fc.z;
-    out[9 * n + k] = fd.x, out[10 * n + k] = fd.y, out[11 * n + k] = fd.z;
+  for_items<L>(
+      n, [&](int k, int l) __attribute__((always_inline)) {
+        oif::Edge const e = edge[k];
+        V3 const a = load<L>(xs, e.a, l), b = load<L>(xs, e.b, l), c = load<L>(xs, e.c, l),
+                 d = load<L>(xs, e.d, l);
+        V3 const bc = b - c;
+        double const length = std::sqrt(dot(bc, bc));
+        double const inv_length = 1. / length;
+        // stretching: F_b = -(ks kappa(L/L0) or kslin) (L - L0) (b - c)/L (one
+        // of ks and kslin is 0; both are when the term is off)
+        double const l0 = l0s[k];
+        double const stiffness = ks_ * OifLocalForces::neo_hookean_kappa(length / l0) + kslin_;
+        double const s_on = -stiffness * (length - l0) * inv_length;
+        double const s = stiffness != 0. ? s_on : 0.;
+        // bending: n1 = (a - b) x (c - b) and n2 = (c - b) x (d - b), the
+        // triangle normals of the angle, also give the gradient of phi
+        V3 const cb = c - b;
+        V3 const n1 = cross(a - b, cb), n2 = cross(cb, d - b);
+        V3 const n12 = cross(n1, n2);
+        double const theta = atan2_upper(std::sqrt(dot(n12, n12)), dot(n1, n2));
+        double const phi = dot(n1, d - a) < 0. ? pi + theta : pi - theta; // dihedral_angle()
+        double const fac = kb_ * (phi - phi0s[k]);
+        bool const bend = fac != 0.; // off: no bending forces, even on a zero-area triangle
+        double const g1 = fac / dot(n1, n1), g2 = fac / dot(n2, n2);
+        double const h1 = g1 * inv_length, h2 = g2 * inv_length;
+        // membrane viscosity: F_b = kvisc [(b - c).(v_c - v_b)/L^2] (b - c)
+        double v = 0.;
+        if constexpr (Visc)
+          v = kvisc_ * dot(bc, load<L>(vs, e.c, l) - load<L>(vs, e.b, l)) * inv_length * inv_length;
+        V3 const fa = select(bend, (g1 * length) * n1, zero);
+        V3 const fd = select(bend, (g2 * length) * n2, zero);
+        V3 const fb_bend =
+            select(bend, (h1 * dot(bc, a - c)) * n1 + (h2 * dot(bc, d - c)) * n2, zero);
+        V3 const fc_bend =
+            select(bend, (h1 * dot(bc, b - a)) * n1 + (h2 * dot(bc, b - d)) * n2, zero);
+        V3 const pair = (s + v) * bc;
+        store<L>(out, n, 0, k, l, fa), store<L>(out, n, 1, k, l, pair - fb_bend);
+        store<L>(out, n, 2, k, l, zero - pair - fc_bend), store<L>(out, n, 3, k, l, fd);
+      });
+  add_shares<L>(cells.mesh.edge_incidence(), out, n, cells.f);
+}
+
+template <int L>
+void add_local_forces(OifLocalForces const &ia, Lanes<L> const &cells, TriangleSums *triangles) {
+  if (ia.ks > 0. || ia.kslin > 0. || ia.kb > 0. || ia.kvisc > 0.) {
+    if (ia.kvisc > 0.)
+      add_edge_forces<L, true>(ia, cells);
+    else
+      add_edge_forces<L, false>(ia, cells);
   }
-  add_shares(cell.mesh.edge_incidence(), out, n, cell.force);
+  // local area: ESPResSo's three visits per triangle (a factor 1/3 each) as one
+  if (ia.kal > 0.)
+    for (int l = 0; l < L; ++l)
+      triangles[l].of(ia.area_forces).local +=
+          ia.area_forces == AreaForces::espresso ? ia.kal : -0.5 * ia.kal;
 }
 } // namespace
 
 void OifLocalForces::add_forces(CellView const &cell, TriangleSums &triangles) const {
-  if (ks > 0. || kslin > 0. || kb > 0. || kvisc > 0.) {
-    if (kvisc > 0.)
-      add_edge_forces<true>(*this, cell);
-    else
-      add_edge_forces<false>(*this, cell);
-  }
-  // local area: ESPResSo's three visits per triangle (a factor 1/3 each) as one
-  if (kal > 0.)
-    triangles.of(area_forces).local += area_forces == AreaForces::espresso ? kal : -0.5 * kal;
+  add_local_forces(*this, lanes_of(cell), &triangles);
+}
+
+void OifLocalForces::add_forces(CellBatch const &batch, TriangleSums *triangles) const {
+  add_local_forces(*this, batch.nodes, triangles);
 }
 
 void OifLocalForces::add_forces(CellView const &cell) const {

@@ -40,6 +40,9 @@ struct OifLocalForces {
   /// The forces of the edges (stretching, bending, viscosity), with the local
   /// area term added to @p triangles for a pass shared with other terms.
   void add_forces(CellView const &cell, TriangleSums &triangles) const;
+  /// The same on each cell of @p batch, cell l's triangle terms in @p triangles[l].
+  void add_forces(CellBatch const &batch, TriangleSums *triangles) const;
+  bool uses_velocities() const { return kvisc > 0.; }
   /// Energy of the conservative terms (stretching, bending) plus the local
   /// area's: kal sum (A - A0)^2/(4 A0), its potential, with AreaForces::gradient;
   /// with ESPResSo's force, which has none, kal sum (A - A0)^2/(2 A0) for

@@ -92,6 +92,37 @@ def test_deformed_cell_has_no_net_elastic_force_or_torque():
     assert np.linalg.norm(np.cross(r, f).sum(axis=0)) < 4e-12 * scale
 
 
+def test_cells_computed_in_batches_get_each_cells_own_forces():
+    # The system computes runs of eight cells of one type together, one per
+    # vector lane (kernels.hpp); each lane must give the forces that the cell
+    # alone gets (cell.elastic_forces(), the one-cell loop) bit for bit. Runs:
+    # 11 cells of one type (a batch and three alone), 9 of another (a batch
+    # and one), then 8 of the first (a batch), with every term on: kvisc
+    # reads the velocities, and the second type has the gradient area forces
+    # and the linear springs.
+    system = cellflow.System(box_l=[200.0] * 3, time_step=0.1)
+    rbc = OifCellType(system=system, mesh=meshes.red_blood_cell(374, 7.82), ks=0.006, kb=0.008,
+                      kal=0.001, kag=0.5, kv=0.9, kvisc=0.3)
+    sphere = OifCellType(system=system, mesh=meshes.sphere(162, 3.0), kslin=0.02, kb=0.01,
+                         kal=0.05, kag=1.0, kv=1.0, area_forces="gradient")
+    rng = np.random.default_rng(5)
+    types = [rbc] * 11 + [sphere] * 9 + [rbc] * 8
+    cells = [OifCell(cell_type=t, particle_type=0, particle_mass=1.0,
+                     origin=[10.0 + 9.0 * (i % 20), 20.0 + 10 * (i // 20), 100.0],
+                     rotate=rng.uniform(0, 6.28, 3)) for i, t in enumerate(types)]
+    p = system.part.all()
+    p.pos = p.pos + rng.normal(0, 0.1, (len(p), 3))
+    p.v = rng.normal(0, 0.05, (len(p), 3))
+    system.integrator.run(0)
+    forces = p.f
+    start = 0
+    for cell in cells:
+        own = cell.elastic_forces()
+        assert np.abs(own).max() > 1e-3  # every cell is deformed
+        np.testing.assert_array_equal(forces[start:start + len(own)], own)
+        start += len(own)
+
+
 @pytest.mark.parametrize("stretch", [(1.25, 0.9, 0.9), (0.8, 1.1, 1.1)])
 def test_stretched_or_squashed_cell_relaxes_to_its_reference_shape(stretch):
     # Damped relaxation (Langevin, kT = 0) from an affine deformation of 10-25%.
