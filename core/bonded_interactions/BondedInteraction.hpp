@@ -1,8 +1,8 @@
 /// @file The registry of membrane force terms. Adding one: a header with a
 /// struct that has add_forces(CellView), add_forces(CellView, TriangleSums &)
 /// (its forces, with its triangle terms left to a shared pass), the same on a
-/// CellBatch, uses_velocities() and energy(CellView), and its name in this list; dispatch is
-/// std::visit, so nothing else changes.
+/// CellBatch, uses_velocities() and energy(CellView), and its name in this
+/// list; dispatch is std::visit, so nothing else changes.
 #pragma once
 
 #include "bonded_interactions/OifGlobalForces.hpp"

@@ -73,7 +73,8 @@ inline Lanes<1> lanes_of(CellView const &cell) {
 }
 
 /// CellBatch::lanes cells of one type in the lane-major layout of Lanes,
-/// copied from their particle arrays into this thread's scratch.
+/// copied from their particle arrays into this thread's scratch (one batch
+/// per thread at a time).
 struct CellBatch {
   static constexpr int lanes = 8; ///< an AVX-512 vector of doubles
   /// Copies the positions, the velocities (when @p with_velocities) and the
