@@ -13,7 +13,9 @@ measured together mean something):
   contacts between cells, on a regular grid of random orientations, the fluid
   driven by a small body force: 100 cells in 60^3 on 1 and 2 threads, and
   25 / 100 / 400 cells at the same concentration (60x60x15, 60^3,
-  120x120x60) for the scaling; "per cell" is (step - fluid) / N;
+  120x120x60) for the scaling, and 100 cells spread over the 400's lattice
+  (whose per-cell cost, against the 400's, separates the number of cells
+  from the size of the lattice); "per cell" is (step - fluid) / N;
 - blood at tube hematocrit 0.45 (``samples/rbc_suspension.py``: its membrane,
   membrane contact, soft wall, pressure-driven plasma): 12 RBCs in the
   10 um tube (30 um long) and 45 / 150 RBCs in the 20 um tube (30 / 100 um
@@ -77,13 +79,15 @@ def reference_sphere(cells):
     return system
 
 
-def suspension(cells, n_cells):
+def suspension(cells, n_cells, box_of=None):
+    """n_cells RBCs on a grid, in the box of box_of cells (default: n_cells)."""
     import numpy as np
     import cellflow
     from cellflow.oif import OifCell, OifCellType, meshes
-    grid = {25: (5, 5, 1), 100: (5, 5, 4), 400: (10, 10, 4)}[n_cells]
-    spacing = (12.0, 12.0, 15.0)
-    box = [g * s for g, s in zip(grid, spacing)]
+    grids = {25: (5, 5, 1), 100: (5, 5, 4), 400: (10, 10, 4)}
+    grid = grids[n_cells]
+    box = [g * s for g, s in zip(grids[box_of or n_cells], (12.0, 12.0, 15.0))]
+    spacing = [b / g for b, g in zip(box, grid)]
     system = cellflow.System(box_l=box, time_step=0.1)
     lbf = cellflow.lb.LBFluid(agrid=1.0, tau=0.1, density=1.025, kinematic_viscosity=1.5,
                               ext_force_density=[1e-5, 0.0, 0.0])
@@ -135,7 +139,7 @@ def measure(config):
     elif kind == "dense":
         system = dense_blood(cells, config["diameter"], config["length"])
     else:
-        system = suspension(cells, config["n_cells"])
+        system = suspension(cells, config["n_cells"], config.get("box_of"))
     step = timed(system, config["steps"], config["repeats"])
     return {"step": step, "threads": _cellflow.omp_max_threads(), "cells": len(system.cells)}
 
@@ -189,6 +193,10 @@ def main():
             row(f"{n} RBCs, same concentration", {"kind": "suspension", "n_cells": n,
                                                    "steps": max(5, int(6000 * scale / n)),
                                                    "repeats": repeats}, 1, cache)
+        # the same lattice as the 400: the cost per cell at a fixed lattice
+        row("100 RBCs in the 400's 120x120x60", {"kind": "suspension", "n_cells": 100,
+                                                 "box_of": 400, "steps": max(5, int(60 * scale)),
+                                                 "repeats": repeats}, 1, cache)
     if "dense" in only:
         for diameter, length in ((10.0, 30.0), (20.0, 30.0), (20.0, 100.0)):
             row(f"blood 0.45, {diameter:g}x{length:g} um, {{n}} RBCs",
