@@ -10,6 +10,7 @@ add_library(cellflow_core STATIC
   nonbonded_interactions/MembraneContact.cpp
   nonbonded_interactions/NonBonded.cpp
   oif/Mesh.cpp
+  particles/Decomposition.cpp
   particles/Particles.cpp
   shapes/Shape.cpp
   utils/stream_triad.cpp

@@ -13,7 +13,8 @@
 
 namespace cellflow {
 
-System::System(Vector3d const &box_l, double time_step) : m_box_l(box_l) {
+System::System(Vector3d const &box_l, double time_step)
+    : m_box_l(box_l), m_split(communication::Communicator::world().size() > 1) {
   require(box_l.allFinite() && (box_l.array() > 0.).all(), "System", "box_l",
           "three positive lengths", box_l.transpose());
   set_time_step(time_step);
@@ -61,11 +62,13 @@ void System::set_lb(std::shared_ptr<lb::LBFluid> fluid) {
     }
   }
   m_forces_valid = false;
+  m_domain.forget(); // the blocks and the stencils' reach
 }
 
 void System::clear_particles() {
   m_particles = Particles{};
   m_cells.clear();
+  m_domain.forget();
   m_forces_valid = false;
   m_nonbonded.invalidate_pairs();
   m_contacts.invalidate();
@@ -87,6 +90,7 @@ int System::add_cell(std::shared_ptr<oif::CellType const> type, Vector3d const &
     m_particles.add(rotation * node + origin, Vector3d::Zero(), node_mass, particle_type, id);
   m_cells.push_back({std::move(type), first});
   m_forces_valid = false;
+  m_domain.forget();
   m_contacts.invalidate();
   return id;
 }
@@ -106,16 +110,21 @@ void System::set_cell_type(int id, std::shared_ptr<oif::CellType const> type) {
           type->mesh().n_nodes());
   m_cells[id].type = std::move(type);
   m_forces_valid = false;
+  m_domain.forget();
   m_contacts.invalidate();
 }
 
-bonded::CellView System::cell_view(int id) const {
-  auto const &c = cell(id);
-  // The force terms only write through `force`; the const_cast is confined to
-  // this view, which compute_forces() uses on the system's own arrays.
-  auto &p = const_cast<Particles &>(m_particles);
+namespace {
+bonded::CellView view_of(oif::Cell const &c, Particles &p) {
   return {c.type->mesh(), c.type->reference(), p.pos.data() + c.first_particle,
           p.vel.data() + c.first_particle, p.force.data() + c.first_particle};
+}
+} // namespace
+
+bonded::CellView System::cell_view(int id) const {
+  // The force terms only write through `force`; the const_cast is confined to
+  // this view, which the callers use to read or to fill forces of their own.
+  return view_of(cell(id), const_cast<Particles &>(m_particles));
 }
 
 std::vector<Vector3d> System::cell_elastic_forces(int id) const {
@@ -139,6 +148,7 @@ void System::set_soft_sphere(int type1, int type2, nonbonded::SoftSphere const &
           "< half the smallest box length", ia.range());
   m_nonbonded.set_soft_sphere(type1, type2, ia);
   m_forces_valid = false;
+  m_domain.forget(); // the reach
 }
 
 void System::set_membrane_contact(int type1, int type2, nonbonded::SoftSphere const &ia) {
@@ -146,6 +156,7 @@ void System::set_membrane_contact(int type1, int type2, nonbonded::SoftSphere co
           "< half the smallest box length", ia.range());
   m_contacts.set(type1, type2, ia);
   m_forces_valid = false;
+  m_domain.forget(); // the reach
 }
 
 int System::add_constraint(std::shared_ptr<shapes::Shape const> shape, int particle_type) {
@@ -161,6 +172,7 @@ void System::set_langevin(std::optional<Langevin> thermostat) {
 void System::set_lb_coupling(std::optional<coupling::LBCoupling> lb_coupling) {
   m_lb_coupling = std::move(lb_coupling);
   m_forces_valid = false;
+  m_domain.forget(); // the stencils' reach
 }
 
 void System::check_explicit_stability() const {
@@ -173,46 +185,24 @@ void System::check_explicit_stability() const {
     m_langevin->check_stability(m_particles, m_time_step);
 }
 
-std::vector<int> System::cell_ranks() const {
-  int const ranks = communication::Communicator::world().size();
-  std::vector<int> rank(m_cells.size(), 0);
-  if (ranks == 1)
-    return rank;
-  // rank r takes the cells whose first node falls in [r, r + 1) * nodes / ranks
-  long long nodes = 0;
-  for (auto const &c : m_cells)
-    nodes += c.type->mesh().n_nodes();
-  long long before = 0;
-  int r = 0;
-  for (std::size_t id = 0; id < m_cells.size(); ++id) {
-    while (r + 1 < ranks && before >= nodes * (r + 1) / ranks)
-      ++r;
-    rank[id] = r;
-    before += m_cells[id].type->mesh().n_nodes();
-  }
-  return rank;
-}
-
-void System::add_membrane_forces() {
+void System::add_membrane_forces(Particles &p) {
   // Each cell writes the forces of its own nodes only. With several ranks,
-  // each computes its share of the cells (every rank holds all particles)
-  // and receives the others' forces from their ranks (exact: bit for bit
-  // the forces of one rank).
-  auto &p = m_particles;
-  auto const &comm = communication::Communicator::world();
-  std::vector<int> const cell_rank = cell_ranks();
-  auto const first = static_cast<int>(
-      std::lower_bound(cell_rank.begin(), cell_rank.end(), comm.rank()) - cell_rank.begin());
-  auto const end = static_cast<int>(
-      std::upper_bound(cell_rank.begin(), cell_rank.end(), comm.rank()) - cell_rank.begin());
+  // each computes its own cells; the ghosts get their forces from their owners.
+  auto const &cells = work_cells();
+  int const n_cells = static_cast<int>(cells.size());
+  auto const own = [&](int id) { return !m_split || m_domain.own_cell[id]; };
   // Consecutive cells of one type go in batches of CellBatch::lanes, one cell
   // per vector lane (bit for bit the forces of one cell at a time), the rest
   // one by one: a task is a batch's first cell, or -1 - id for one cell.
   constexpr int lanes = bonded::CellBatch::lanes;
   m_membrane_tasks.clear();
-  for (int id = first; id < end;) {
+  for (int id = 0; id < n_cells;) {
+    if (!own(id)) {
+      ++id;
+      continue;
+    }
     int run_end = id + 1;
-    while (run_end < end && m_cells[run_end].type == m_cells[id].type)
+    while (run_end < n_cells && own(run_end) && cells[run_end].type == cells[id].type)
       ++run_end;
     for (; id + lanes <= run_end; id += lanes)
       m_membrane_tasks.push_back(id);
@@ -221,15 +211,15 @@ void System::add_membrane_forces() {
   }
   auto const membrane = [&](int task) {
     int const id = task >= 0 ? task : -1 - task;
-    auto const &terms = m_cells[id].type->interactions();
+    auto const &terms = cells[id].type->interactions();
     if (task < 0) {
-      bonded::add_forces(terms, cell_view(id));
+      bonded::add_forces(terms, view_of(cells[id], p));
       return;
     }
     static_assert(lanes == 8, "one view per lane below");
-    std::array<bonded::CellView, lanes> const views{
-        cell_view(id),     cell_view(id + 1), cell_view(id + 2), cell_view(id + 3),
-        cell_view(id + 4), cell_view(id + 5), cell_view(id + 6), cell_view(id + 7)};
+    auto const view = [&](int k) { return view_of(cells[id + k], p); };
+    std::array<bonded::CellView, lanes> const views{view(0), view(1), view(2), view(3),
+                                                    view(4), view(5), view(6), view(7)};
     bonded::CellBatch const batch(views.data(), bonded::uses_velocities(terms));
     bonded::add_forces(terms, batch);
     batch.store_forces();
@@ -243,48 +233,124 @@ void System::add_membrane_forces() {
     for (int t = 0; t < n_tasks; ++t)
       membrane(m_membrane_tasks[t]);
   }
-  if (comm.size() == 1 || n_cells() == 0) // (the same on every rank)
+}
+
+void System::agree(std::string const &error) const {
+  auto const &comm = communication::Communicator::world();
+  int const reporter = comm.min(error.empty() ? comm.size() : comm.rank());
+  if (reporter == comm.size())
     return;
-  // rank 0 keeps the external forces of the particles outside cells
-  int const n = p.size();
-  m_force_owner.resize(static_cast<std::size_t>(n));
-  parallel_for(n, [&](int i) {
-    int const c = p.cell[i];
-    m_force_owner[i] = c >= 0 ? cell_rank[c] : 0;
-  });
-  comm.share_owned(p.force.data(), static_cast<std::size_t>(n), m_force_owner.data());
+  std::string message = error;
+  if (comm.size() > 1)
+    message +=
+        " [found by rank " + std::to_string(reporter) + " of " + std::to_string(comm.size()) + "]";
+  throw SimulationError(comm.broadcast(message, reporter));
+}
+
+int System::n_held() const {
+  return m_split ? m_domain.particles.size() : m_particles.size();
+}
+
+void System::distribute() {
+  if (!m_split || m_domain.distributed())
+    return;
+  // Each rank's block: its lattice block, or without a fluid an even split
+  // of the box over the grid of ranks.
+  auto const &comm = communication::Communicator::world();
+  std::vector<Decomposition::Block> blocks(static_cast<std::size_t>(comm.size()));
+  Vector3i const grid = m_lb ? m_lb->rank_grid() : communication::rank_grid(comm.size(), {0, 0, 0});
+  for (int r = 0; r < comm.size(); ++r) {
+    Vector3i const at(r % grid[0], r / grid[0] % grid[1], r / (grid[0] * grid[1]));
+    for (int a = 0; a < 3; ++a) {
+      if (m_lb) {
+        auto const [first, end] = m_lb->rank_block(r);
+        blocks[r].lo[a] = first[a] * m_lb->params().agrid;
+        blocks[r].hi[a] = end[a] * m_lb->params().agrid;
+      } else {
+        blocks[r].lo[a] = m_box_l[a] * at[a] / grid[a];
+        blocks[r].hi[a] = m_box_l[a] * (at[a] + 1) / grid[a];
+      }
+    }
+  }
+  double const reach = std::max(m_nonbonded.max_pair_range(), m_contacts.max_range());
+  // A stencil reaches half a lattice spacing beyond a block's nodes; the
+  // margin of a lattice spacing lets the cells move that far before the
+  // particles are distributed again.
+  double const agrid = m_lb ? m_lb->params().agrid : 0.;
+  double const halo = m_lb_coupling && m_lb ? agrid : 0.;
+  double const margin = agrid > 0. ? agrid : std::max(reach, 1e-3 * m_box_l.minCoeff());
+  m_domain.distribute(m_particles, m_cells, blocks, m_box_l, reach, halo, margin);
+  // the lists hold indices of the former store
+  m_nonbonded.invalidate_pairs();
+  m_contacts.invalidate();
+}
+
+void System::collect() {
+  if (!m_split)
+    return;
+  m_domain.collect(m_particles);
+  if (!m_constraint_forces_summed) {
+    m_nonbonded.sum_constraint_forces(communication::Communicator::world());
+    m_constraint_forces_summed = true;
+  }
 }
 
 void System::force_calc(long long step, bool spread_to_fluid) {
-  auto &p = m_particles;
-  int const n = p.size();
   // A failure below leaves partial forces: they must be recomputed next time.
   m_forces_valid = false;
+  auto const &comm = communication::Communicator::world();
+  auto const report = [&](char const *what, Particles const &p, int i) {
+    std::ostringstream msg;
+    if (what[0] == 'p')
+      msg << "particle " << p.id_of(i) << " (cell " << p.cell[i] << ") is at "
+          << p.pos[i].transpose() << " at step " << step
+          << ": the run has become unstable (time step too large?)";
+    else
+      msg << "non-finite force on particle " << p.id_of(i) << " (cell " << p.cell[i] << ") at step "
+          << step << "; the membrane is probably broken (time step too large?)";
+    return msg.str();
+  };
   double const far = 1e12 * m_box_l.maxCoeff();
-  int const lost = first_not_within(p.pos, far);
-  if (lost < n) {
-    std::ostringstream msg;
-    msg << "particle " << lost << " (cell " << p.cell[lost] << ") is at " << p.pos[lost].transpose()
-        << " at step " << step << ": the run has become unstable (time step too large?)";
-    throw SimulationError(msg.str());
+  {
+    Particles const &p = work();
+    int const lost = first_not_within(p.pos, far);
+    agree(lost < p.size() ? report("particle", p, lost) : std::string());
   }
-  p.force.resize(p.ext_force.size());
-  // on the threads: a serial copy would keep the other threads waiting
-  parallel_for(n, [&](int i) { p.force[i] = p.ext_force[i]; });
-  add_membrane_forces();
-  m_nonbonded.add_forces(p, m_box_l);
-  m_contacts.add_forces(p, m_cells, m_box_l);
-  if (m_langevin)
-    m_langevin->add_forces(p, step, m_time_step);
+  // the particles moved too far for their ghosts: distributed again
+  if (m_split && comm.any(m_domain.moved_too_far())) {
+    collect();
+    m_domain.forget();
+    distribute();
+  }
+  auto &p = work();
+  int const n = p.size();
+  std::string error; // (the ranks must agree on an error before the exchanges)
+  try {
+    p.force.resize(p.ext_force.size());
+    // on the threads: a serial copy would keep the other threads waiting
+    parallel_for(n, [&](int i) { p.force[i] = p.ext_force[i]; });
+    add_membrane_forces(p);
+    m_nonbonded.add_forces(p, m_box_l, m_split ? m_domain.own.data() : nullptr);
+    m_constraint_forces_summed = !m_split;
+    m_contacts.add_forces(p, work_cells(), m_box_l,
+                          m_split ? communication::Communicator::self() : comm);
+    if (m_langevin)
+      m_langevin->add_forces(p, step, m_time_step);
+  } catch (SimulationError const &e) {
+    if (!m_split)
+      throw;
+    error = e.what();
+  }
+  agree(error);
+  if (m_split) // the ghosts' forces from their owners
+    m_domain.share(p.force.data(), n, m_domain.owner.data(), nullptr);
   if (m_lb_coupling && m_lb)
-    m_lb_coupling->add_forces(p, *m_lb, m_time_step, spread_to_fluid);
+    m_lb_coupling->add_forces(p, *m_lb, m_time_step, spread_to_fluid,
+                              [&](Vector3d *f, int items, int const *owner, int const *particle) {
+                                m_domain.share(f, items, owner, particle);
+                              });
   int const broken = first_not_within(p.force, DBL_MAX); // not finite
-  if (broken < n) {
-    std::ostringstream msg;
-    msg << "non-finite force on particle " << broken << " (cell " << p.cell[broken] << ") at step "
-        << step << "; the membrane is probably broken (time step too large?)";
-    throw SimulationError(msg.str());
-  }
+  agree(broken < n ? report("force", p, broken) : std::string());
   m_forces_valid = true;
 }
 
@@ -296,10 +362,18 @@ void System::restore(long long steps, double time, std::vector<Vector3d> const &
   m_time = time;
   m_particles.force = forces;
   m_forces_valid = true;
+  m_domain.forget();
 }
 
 void System::compute_forces() {
-  force_calc(m_steps, false);
+  distribute();
+  try {
+    force_calc(m_steps, false);
+  } catch (SimulationError const &) {
+    collect();
+    throw;
+  }
+  collect();
 }
 
 void System::integrate(long long n) {
@@ -307,22 +381,32 @@ void System::integrate(long long n) {
   int const interval = m_lb ? lb_interval() : 1;
   check_explicit_stability();
   bool const particles = m_particles.size() > 0;
-  // Forces at the start of a run: the fluid has already received the reaction
-  // of the last coupling force, so this one is not spread again.
-  if (particles && !m_forces_valid)
-    force_calc(m_steps, false);
-  for (long long i = 0; i < n; ++i) {
-    if (particles) {
-      integrators::propagate_vel_pos(m_particles, m_time_step);
-      force_calc(m_steps + 1, true);
+  if (particles)
+    distribute();
+  try {
+    // Forces at the start of a run: the fluid has already received the
+    // reaction of the last coupling force, so this one is not spread again.
+    if (particles && !m_forces_valid)
+      force_calc(m_steps, false);
+    for (long long i = 0; i < n; ++i) {
+      if (particles) {
+        integrators::propagate_vel_pos(work(), m_time_step);
+        force_calc(m_steps + 1, true);
+      }
+      if (m_lb && m_steps % interval == 0)
+        m_lb->step();
+      if (particles)
+        integrators::propagate_vel(work(), m_time_step);
+      ++m_steps;
+      m_time += m_time_step;
     }
-    if (m_lb && m_steps % interval == 0)
-      m_lb->step();
-    if (particles)
-      integrators::propagate_vel(m_particles, m_time_step);
-    ++m_steps;
-    m_time += m_time_step;
+  } catch (SimulationError const &) {
+    if (particles) // raised on every rank at once
+      collect();
+    throw;
   }
+  if (particles)
+    collect();
 }
 
 } // namespace cellflow

@@ -14,6 +14,7 @@
 #include "nonbonded_interactions/MembraneContact.hpp"
 #include "nonbonded_interactions/NonBonded.hpp"
 #include "oif/CellType.hpp"
+#include "particles/Decomposition.hpp"
 #include "particles/Particles.hpp"
 #include "utils/Vector.hpp"
 
@@ -21,6 +22,7 @@
 
 #include <memory>
 #include <optional>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -50,6 +52,7 @@ public:
     m_forces_valid = false;
     m_nonbonded.invalidate_pairs();
     m_contacts.invalidate();
+    m_domain.forget();
     return m_particles;
   }
 
@@ -90,6 +93,7 @@ public:
   void set_skin(double skin) {
     m_nonbonded.set_skin(skin);
     m_contacts.set_skin(skin);
+    m_domain.forget();
   }
   void set_langevin(std::optional<Langevin> thermostat);
   std::optional<Langevin> const &langevin() const { return m_langevin; }
@@ -108,18 +112,33 @@ public:
 
   /// Recomputes all forces at the current positions and velocities.
   void compute_forces();
+  /// How a run shares the particles among the ranks (see Decomposition):
+  /// the particles this rank worked on in the last run, and how often they
+  /// have been distributed (0 on one rank, which works on all of them).
+  int n_held() const;
+  long long distributions() const { return m_domain.distributions(); }
   /// Advances the system by @p n time steps; the LB fluid steps every tau/dt.
   /// @throws SimulationError if a force becomes non-finite or cells cross.
   void integrate(long long n);
 
 private:
   int lb_interval() const;
+  /// The forces on the particles of the rank's store (work()).
   void force_calc(long long step, bool spread_to_fluid);
-  /// Per cell, the rank that computes its membrane forces: contiguous cell
-  /// ids, about equal numbers of nodes per rank (all 0 on one rank).
-  std::vector<int> cell_ranks() const;
-  /// The membrane forces of all cells, added to the particles' forces.
-  void add_membrane_forces();
+  /// The store a run works on: the system's on one rank, the rank's own and
+  /// ghost units on several (m_domain).
+  Particles &work() { return m_split ? m_domain.particles : m_particles; }
+  std::vector<oif::Cell> const &work_cells() const { return m_split ? m_domain.cells : m_cells; }
+  /// Before a run or a force calculation: the particles distributed over the
+  /// ranks, if they have changed since the last time.
+  void distribute();
+  /// After one: every rank holds every particle again.
+  void collect();
+  /// The membrane forces of the store's own cells, added to its forces.
+  void add_membrane_forces(Particles &p);
+  /// Raises @p error (or the first one of the lowest rank that has one) on
+  /// every rank, with the rank that found it. Collective.
+  void agree(std::string const &error) const;
 
   Vector3d m_box_l;
   double m_time_step;
@@ -133,7 +152,9 @@ private:
   std::optional<Langevin> m_langevin;
   std::optional<coupling::LBCoupling> m_lb_coupling;
   bool m_forces_valid = false;
-  std::vector<int> m_force_owner;    ///< per particle, the rank that computes its membrane forces
+  bool m_split = false; ///< a run of several ranks: work() is m_domain's
+  bool m_constraint_forces_summed = true;
+  Decomposition m_domain;
   std::vector<int> m_membrane_tasks; ///< add_membrane_forces()'s batches and single cells
 };
 

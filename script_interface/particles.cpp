@@ -201,6 +201,8 @@ void bind_particles(py::module_ &m, py::class_<System, std::shared_ptr<System>> 
       .def("skin", [](System const &s) { return s.nonbonded().skin(); })
       .def("pair_list_builds", [](System const &s) { return s.nonbonded().pair_list_builds(); })
       .def("contact_searches", [](System const &s) { return s.membrane_contacts().searches(); })
+      .def("held_particles", &System::n_held)
+      .def("distributions", &System::distributions)
       .def("add_constraint", &System::add_constraint, py::arg("shape"), py::arg("particle_type"))
       .def("constraint_forces", [](System const &s) { return s.nonbonded().constraint_forces(); })
       .def("nonbonded_energy",

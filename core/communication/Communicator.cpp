@@ -59,6 +59,11 @@ Communicator const &Communicator::world() {
   return instance;
 }
 
+Communicator const &Communicator::self() {
+  static Communicator const instance(0, 1);
+  return instance;
+}
+
 void Communicator::sum(double *data, std::size_t n) const {
   if (m_size == 1)
     return;
@@ -214,6 +219,26 @@ void Communicator::receive(double *data, std::size_t n, int source) const {
   for (std::size_t first = 0; first < n; first += most_per_message)
     MPI_Recv(data + first, static_cast<int>(std::min(most_per_message, n - first)), MPI_DOUBLE,
              source, 1, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+}
+
+void Communicator::exchange_with(std::vector<int> const &peers,
+                                 std::vector<std::vector<double>> const &send,
+                                 std::vector<std::vector<double>> &recv) const {
+  std::vector<MPI_Request> requests;
+  requests.reserve(2 * peers.size());
+  for (std::size_t k = 0; k < peers.size(); ++k) {
+    if (recv[k].size() > most_per_message || send[k].size() > most_per_message)
+      throw std::length_error("Communicator::exchange_with: more doubles than MPI counts hold");
+    requests.emplace_back();
+    MPI_Irecv(recv[k].data(), static_cast<int>(recv[k].size()), MPI_DOUBLE, peers[k], 2,
+              MPI_COMM_WORLD, &requests.back());
+  }
+  for (std::size_t k = 0; k < peers.size(); ++k) {
+    requests.emplace_back();
+    MPI_Isend(send[k].data(), static_cast<int>(send[k].size()), MPI_DOUBLE, peers[k], 2,
+              MPI_COMM_WORLD, &requests.back());
+  }
+  MPI_Waitall(static_cast<int>(requests.size()), requests.data(), MPI_STATUSES_IGNORE);
 }
 
 void Communicator::abort(int code) const {

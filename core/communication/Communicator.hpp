@@ -20,6 +20,10 @@ class Communicator {
 public:
   /// The ranks of this run (initialises MPI on first use under mpiexec).
   static Communicator const &world();
+  /// A run of this rank alone (rank 0 of 1): its operations are copies. For
+  /// code that is collective on world() but must work on this rank's data
+  /// only (the membrane contacts of a rank's own and ghost cells).
+  static Communicator const &self();
 
   int rank() const { return m_rank; }
   int size() const { return m_size; }
@@ -59,11 +63,17 @@ public:
   void send(double const *data, std::size_t n, int dest) const;
   /// Receives the @p n doubles that rank @p source send()s.
   void receive(double *data, std::size_t n, int source) const;
+  /// Point to point with a few ranks at once: sends send[k] to rank
+  /// peers[k] and receives recv[k] (sized by the caller) from it. The ranks
+  /// that exchange list each other; the others are not involved.
+  void exchange_with(std::vector<int> const &peers, std::vector<std::vector<double>> const &send,
+                     std::vector<std::vector<double>> &recv) const;
   /// Ends every rank of the run (MPI_Abort); with one rank, std::exit.
   [[noreturn]] void abort(int code) const;
 
 private:
   Communicator();
+  Communicator(int rank, int size) : m_rank(rank), m_size(size) {}
   int m_rank = 0, m_size = 1;
 };
 

@@ -88,9 +88,9 @@ std::vector<double> const &LBCoupling::gamma_table(Particles const &p) const {
   return m_gamma_table;
 }
 
-void LBCoupling::add_forces(Particles &p, lb::LBFluid &fluid, double dt, bool spread) const {
-  if (p.size() == 0)
-    return;
+void LBCoupling::add_forces(Particles &p, lb::LBFluid &fluid, double dt, bool spread,
+                            Share const &share) const {
+  // (a rank may hold no particle: it still takes part in the collectives)
   bool const consistent = m_scheme == Scheme::consistent;
   auto const &gamma = gamma_table(p);
   // The coupled particles: all of them, as a rule (then no list of them and
@@ -121,12 +121,14 @@ void LBCoupling::add_forces(Particles &p, lb::LBFluid &fluid, double dt, bool sp
   double const weight = dt / fluid.params().tau; // share of one LB step
   m_force.resize(shared ? static_cast<std::size_t>(n) : 0);
   m_reaction.resize(static_cast<std::size_t>(n));
-  if (n > 0) {
+  {
     // Passes over the coupled particles k (particle i = k when all are
     // coupled, else m_coupled[k]) on the raw arrays (a Vector3d is three
     // contiguous doubles), vectorised when all are. Their forces go into
     // @p out, or are added to theirs (with the reaction for the fluid).
-    auto const raw = [](auto &vectors) { return vectors.data()->data(); };
+    auto const raw = [](auto &vectors) {
+      return vectors.empty() ? nullptr : vectors.data()->data();
+    };
     double *f = raw(p.force), *reaction = raw(m_reaction);
     double const *u = raw(m_u), *v = raw(p.vel), *self = m_self.data();
     int const *list = m_coupled.data();
@@ -160,10 +162,10 @@ void LBCoupling::add_forces(Particles &p, lb::LBFluid &fluid, double dt, bool sp
         with(std::false_type{});
     };
     if (shared) {
-      // Every rank gets every force from its owner, then adds them in order.
+      // Every rank gets each force from its owner, then adds them in order.
       // (The others' forces, computed here from -0 velocities, are overwritten.)
       forces(raw(m_force));
-      comm.share_owned(m_force.data(), m_force.size(), fluid.answers().data());
+      share(m_force.data(), n, fluid.answers().data(), all ? nullptr : list);
       double const *shared_f = raw(m_force);
       if (all) { // as one array of 3n doubles
         parallel_for_simd(3 * n, [=](int k) {

@@ -22,6 +22,7 @@
 #include "lb/LBFluid.hpp"
 #include "particles/Particles.hpp"
 
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -48,12 +49,20 @@ public:
   std::map<int, double> const &type_gammas() const { return m_type_gamma; }
   double gamma_of(int type) const;
 
+  /// With several ranks, gives every rank that holds a particle the coupling
+  /// force computed by the rank that answers for it: share(f, n, owner,
+  /// particle) with item k the force of particle particle[k] (k if null),
+  /// computed by rank owner[k].
+  using Share = std::function<void(Vector3d *f, int n, int const *owner, int const *particle)>;
+
   /// Adds the coupling forces to p.force; with @p spread the reactions go to
   /// the fluid (false for the force calculation at the start of a run, whose
   /// fluid step has already been done). All velocities are interpolated
   /// first, then all forces computed and spread in one batch: the result does
   /// not depend on the order of the particles or the number of threads.
-  void add_forces(Particles &p, lb::LBFluid &fluid, double dt, bool spread) const;
+  /// @param share see Share (not called on one rank)
+  void add_forces(Particles &p, lb::LBFluid &fluid, double dt, bool spread,
+                  Share const &share) const;
 
   /// Stability of the explicit friction step for one particle: it relaxes
   /// v - u at the rate xi (1/m + c) per unit time, c = sum w^2/(rho a^3) the

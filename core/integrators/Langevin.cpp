@@ -56,7 +56,7 @@ void Langevin::add_forces(Particles &p, long long step, double dt) const {
         continue;
       p.force[i][d] -= gamma * p.vel[i][d];
       if (noise > 0.)
-        p.force[i][d] += noise * gaussian(step, i, d);
+        p.force[i][d] += noise * gaussian(step, p.id_of(i), d);
     }
   });
 }

@@ -20,6 +20,8 @@ inline bool any_fixed(Particles const &p) {
 
 /// v(t + dt/2) = v(t) + F(t) dt / (2m);  x(t + dt) = x(t) + v(t + dt/2) dt.
 inline void propagate_vel_pos(Particles &p, double dt) {
+  if (p.size() == 0) // (a rank's store may be empty)
+    return;
   if (any_fixed(p)) {
     parallel_for(p.size(), [&](int i) {
       for (int d = 0; d < 3; ++d) {
@@ -45,6 +47,8 @@ inline void propagate_vel_pos(Particles &p, double dt) {
 
 /// v(t + dt) = v(t + dt/2) + F(t + dt) dt / (2m).
 inline void propagate_vel(Particles &p, double dt) {
+  if (p.size() == 0)
+    return;
   if (any_fixed(p)) {
     parallel_for(p.size(), [&](int i) {
       for (int d = 0; d < 3; ++d)

@@ -965,8 +965,8 @@ void LBFluid::build_stencils(std::vector<Vector3d> const &pos) {
   int const *rank_x = m_rank_coord[0].data(), *rank_y = m_rank_coord[1].data(),
             *rank_z = m_rank_coord[2].data();
   int const grid_x = m_rank_grid[0], grid_y = m_rank_grid[1];
-  double const *xs = pos.data()->data(); // a Vector3d is three contiguous doubles
-  auto const no_nodes = [=](int p) {     // a particle whose stencil misses this rank's block
+  double const *xs = n > 0 ? pos.data()->data() : nullptr; // three contiguous doubles each
+  auto const no_nodes = [=](int p) { // a particle whose stencil misses this rank's block
     Index8 const none = {-1, -1, -1, -1, -1, -1, -1, -1};
     Lanes8 const zero = {};
     std::memcpy(index + 8 * p, &none, sizeof none);
@@ -1090,14 +1090,18 @@ void LBFluid::build_stencils(std::vector<Vector3d> const &pos) {
   parallel_for(n / 8, eight);
   for (int p = n / 8 * 8; p < n; ++p)
     one(p);
-  int solid = first_index(n, [&](int p) { return !(m_stencil_total[p] > 1e-12); });
-  if (split) // found by the ranks its stencil touches: the first on every rank
-    solid = communication::Communicator::world().min(solid);
-  if (solid < n) {
+  // Found by the ranks its stencil touches (whose positions may differ from
+  // the others'): the first rank that finds one reports its first.
+  int const solid = first_index(n, [&](int p) { return !(m_stencil_total[p] > 1e-12); });
+  auto const &comm = communication::Communicator::world();
+  int const reporter =
+      split ? comm.min(solid < n ? comm.rank() : comm.size()) : (solid < n ? 0 : comm.size());
+  if (reporter < comm.size()) {
     std::ostringstream msg;
-    msg << "LB coupling: the particle at " << pos[solid].transpose()
-        << " has no fluid node around it (it is inside a boundary)";
-    throw SimulationError(msg.str());
+    if (comm.rank() == reporter)
+      msg << "LB coupling: the particle at " << pos[solid].transpose()
+          << " has no fluid node around it (it is inside a boundary)";
+    throw SimulationError(comm.broadcast(msg.str(), reporter));
   }
   // The nodes of the stencils change only when a particle crosses a lattice
   // plane, and then only for a few entries: keep the numbering of the nodes

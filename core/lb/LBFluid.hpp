@@ -86,6 +86,16 @@ public:
   Vector3d box_l() const { return m_shape.cast<double>() * m_params.agrid; }
   /// Ranks along each axis.
   Vector3i const &rank_grid() const { return m_rank_grid; }
+  /// The lattice nodes [first, end) along each axis of rank @p rank's block
+  /// (rank = x + gx (y + gy z) in the rank grid).
+  std::pair<Vector3i, Vector3i> rank_block(int rank) const {
+    Vector3i const g = m_rank_grid;
+    Vector3i const at(rank % g[0], rank / g[0] % g[1], rank / (g[0] * g[1]));
+    Vector3i first, end;
+    for (int a = 0; a < 3; ++a)
+      first[a] = block_start(a, at[a]), end[a] = block_start(a, at[a] + 1);
+    return {first, end};
+  }
   /// Whether this rank holds the node (global indices, folded periodically):
   /// the node getters answer for such nodes only.
   bool owns(Vector3i const &node) const;

@@ -230,7 +230,7 @@ bool MembraneContacts::candidates_are_current(Particles const &p,
 
 template <typename IaOf>
 void MembraneContacts::share_search(int begin, int end, IaOf const &ia_of) const {
-  auto const &comm = communication::Communicator::world();
+  auto const &comm = *m_comm;
   if (comm.size() == 1)
     return;
   // Per cell: the time its search took, the four counts, then the pairs
@@ -286,7 +286,7 @@ void MembraneContacts::share_search(int begin, int end, IaOf const &ia_of) const
 }
 
 std::pair<int, int> MembraneContacts::search_share(int n_cells) const {
-  auto const &comm = communication::Communicator::world();
+  auto const &comm = *m_comm;
   if (comm.size() == 1 || m_search_seconds.size() != static_cast<std::size_t>(n_cells))
     return comm.share(n_cells); // the first search: equal numbers of cells
   // Contiguous cells of about equal total time in the last search (the same
@@ -572,7 +572,7 @@ void MembraneContacts::collect(int begin, int end, Eval const &eval) const {
   // The rank with the first crossing (the ranks' shares are in order) reports
   // it: evaluated again, outside the parallel region, it throws the error,
   // whose message every rank raises.
-  auto const &comm = communication::Communicator::world();
+  auto const &comm = *m_comm;
   int const reporter = comm.min(failed < end ? comm.rank() : comm.size());
   if (reporter < comm.size()) {
     std::string message =
@@ -594,7 +594,7 @@ void MembraneContacts::collect(int begin, int end, Eval const &eval) const {
 }
 
 void MembraneContacts::join_ranks(std::size_t from) const {
-  auto const &comm = communication::Communicator::world();
+  auto const &comm = *m_comm;
   if (comm.size() == 1)
     return;
   // 13 doubles a contact (the node ids and the pair index are exact in a double)
@@ -635,7 +635,7 @@ MembraneContacts::contacts(Particles const &p, std::vector<oif::Cell> const &cel
   if (m_node_candidates.empty() && m_edge_candidates.empty())
     return m_contacts; // (the same on every rank: no collective is skipped)
   // this rank's share of the candidates (or batches)
-  auto const &comm = communication::Communicator::world();
+  auto const &comm = *m_comm;
   auto const share = [&](std::size_t n) { return comm.share(static_cast<int>(n)); };
   // each node against the nearest triangle of the other cell within range;
   // false (or with report, the error) if it has crossed
@@ -673,9 +673,11 @@ MembraneContacts::contacts(Particles const &p, std::vector<oif::Cell> const &cel
     // lie below the plane of another triangle
     if (inside || best->d <= 0.) {
       if (report && inside)
-        crossed(q.node, pair.cell, pair.other, -(best->d + ia->offset), "has crossed the membrane");
+        crossed(p.id_of(q.node), p.cell[q.node], p.cell[cells[pair.other].first_particle],
+                -(best->d + ia->offset), "has crossed the membrane");
       if (report)
-        crossed(q.node, pair.cell, pair.other, best->d, "is within the offset of the membrane");
+        crossed(p.id_of(q.node), p.cell[q.node], p.cell[cells[pair.other].first_particle], best->d,
+                "is within the offset of the membrane");
       return false;
     }
     out.push_back(*best);
@@ -752,8 +754,8 @@ MembraneContacts::contacts(Particles const &p, std::vector<oif::Cell> const &cel
         continue;
       if (dist - pair.ia->offset <= 0.) {
         if (report)
-          crossed(e.a[0], pair.cell, pair.other, dist - pair.ia->offset,
-                  "has an edge through an edge");
+          crossed(p.id_of(e.a[0]), p.cell[e.a[0]], p.cell[cells[pair.other].first_particle],
+                  dist - pair.ia->offset, "has an edge through an edge");
         return false;
       }
       out.push_back({{e.a[0], e.a[1], e.b[0], e.b[1]},
@@ -769,8 +771,19 @@ MembraneContacts::contacts(Particles const &p, std::vector<oif::Cell> const &cel
   return m_contacts;
 }
 
+void MembraneContacts::use(communication::Communicator const &comm) const {
+  // Candidates found for other ranks' shares (or for one rank's own store)
+  // are searched again, on every rank of @p comm at once.
+  if (m_comm != &comm) {
+    m_valid = false;
+    m_search_seconds.clear(); // (which split the search on every rank alike)
+  }
+  m_comm = &comm;
+}
+
 void MembraneContacts::add_forces(Particles &p, std::vector<oif::Cell> const &cells,
-                                  Vector3d const &box) {
+                                  Vector3d const &box, communication::Communicator const &comm) {
+  use(comm);
   // one pass in node order: the same sums on any number of threads
   for (auto const &k : contacts(p, cells, box)) {
     Vector3d const f = k.ia->force(k.d) * k.direction;
@@ -780,7 +793,9 @@ void MembraneContacts::add_forces(Particles &p, std::vector<oif::Cell> const &ce
 }
 
 double MembraneContacts::energy(Particles const &p, std::vector<oif::Cell> const &cells,
-                                Vector3d const &box) const {
+                                Vector3d const &box,
+                                communication::Communicator const &comm) const {
+  use(comm);
   double energy = 0.;
   for (auto const &k : contacts(p, cells, box))
     energy += k.ia->energy(k.d);

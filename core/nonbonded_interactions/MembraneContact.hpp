@@ -24,6 +24,7 @@
 /// cells never cross silently.
 #pragma once
 
+#include "communication/Communicator.hpp"
 #include "nonbonded_interactions/SoftSphere.hpp"
 #include "oif/CellType.hpp"
 #include "particles/Particles.hpp"
@@ -55,11 +56,16 @@ public:
   /// How often the candidates have been searched so far.
   long long searches() const { return m_searches; }
 
-  /// Adds the contact forces to p.force. Collective: every rank calls it.
+  /// Adds the contact forces to p.force. Collective over @p comm, whose
+  /// ranks hold the same particles and share the work: world() outside a
+  /// run; Communicator::self() for the particles a rank holds in a run.
   /// @throws SimulationError when a node has crossed another cell's membrane.
-  void add_forces(Particles &p, std::vector<oif::Cell> const &cells, Vector3d const &box);
-  /// The contact energy. Collective: every rank calls it.
-  double energy(Particles const &p, std::vector<oif::Cell> const &cells, Vector3d const &box) const;
+  void add_forces(Particles &p, std::vector<oif::Cell> const &cells, Vector3d const &box,
+                  communication::Communicator const &comm = communication::Communicator::world());
+  /// The contact energy. Collective over @p comm, as add_forces().
+  double
+  energy(Particles const &p, std::vector<oif::Cell> const &cells, Vector3d const &box,
+         communication::Communicator const &comm = communication::Communicator::world()) const;
 
 private:
   /// One repelled pair of pieces: the force F(d) (P - Q)/|P - Q| goes to
@@ -122,6 +128,10 @@ private:
 
   std::map<std::pair<int, int>, SoftSphere> m_pairs;
   double m_skin = -1.;
+  /// The ranks of the current add_forces() or energy() call, and of the candidates.
+  mutable communication::Communicator const *m_comm = nullptr;
+  /// Sets m_comm; a change of ranks forgets the candidates.
+  void use(communication::Communicator const &comm) const;
   // the Verlet list: candidates, and the positions and skin they were found for
   mutable bool m_valid = false;
   mutable std::vector<CellPair> m_cell_pairs;

@@ -1,5 +1,6 @@
 #include "nonbonded_interactions/NonBonded.hpp"
 
+#include "communication/Communicator.hpp"
 #include "nonbonded_interactions/VerletList.hpp"
 #include "shapes/Shape.hpp"
 #include "utils/errors.hpp"
@@ -170,7 +171,7 @@ void NonBondedInteractions::for_each_wall_contact(Particles const &p, Vector3d c
       Vector3d normal;
       double const d = shape.distance_and_normal(fold(p.pos[i], box), normal) - ia->offset;
       if (d <= 0.)
-        overlap("is inside constraint", i, p.cell[i], k, d);
+        overlap("is inside constraint", p.id_of(i), p.cell[i], k, d);
       if (d < ia->cutoff)
         f(k, i, *ia, d, normal);
     }
@@ -213,7 +214,7 @@ void NonBondedInteractions::build_pair_list(Particles const &p, Vector3d const &
   ++m_builds;
 }
 
-void NonBondedInteractions::add_forces(Particles &p, Vector3d const &box) {
+void NonBondedInteractions::add_forces(Particles &p, Vector3d const &box, char const *counted) {
   update_type_table(p);
   int const n = p.size();
   std::fill(m_constraint_forces.begin(), m_constraint_forces.end(), Vector3d::Zero());
@@ -221,7 +222,8 @@ void NonBondedInteractions::add_forces(Particles &p, Vector3d const &box) {
                         [&](int k, int i, SoftSphere const &ia, double d, Vector3d const &normal) {
                           Vector3d const f = ia.force(d) * normal;
                           p.force[i] += f;
-                          m_constraint_forces[k] -= f;
+                          if (!counted || counted[i])
+                            m_constraint_forces[k] -= f;
                         });
   if (max_pair_range() <= 0.)
     return;
@@ -260,8 +262,13 @@ void NonBondedInteractions::add_forces(Particles &p, Vector3d const &box) {
       auto const *ia = table(p.type[overlapping], p.type[j]);
       double const d = ia ? dist.norm() - ia->offset : 1.;
       if (d <= 0.)
-        overlap("overlaps particle", overlapping, p.cell[overlapping], j, d);
+        overlap("overlaps particle", p.id_of(overlapping), p.cell[overlapping], p.id_of(j), d);
     }
+}
+
+void NonBondedInteractions::sum_constraint_forces(communication::Communicator const &comm) {
+  if (!m_constraint_forces.empty())
+    comm.sum(m_constraint_forces.front().data(), 3 * m_constraint_forces.size());
 }
 
 double NonBondedInteractions::energy(Particles const &p, Vector3d const &box) const {

@@ -28,6 +28,9 @@
 namespace cellflow::shapes {
 class Shape;
 }
+namespace cellflow::communication {
+class Communicator;
+}
 
 namespace cellflow::nonbonded {
 
@@ -59,8 +62,12 @@ public:
   std::vector<Vector3d> const &constraint_forces() const { return m_constraint_forces; }
 
   /// Adds the repulsive forces to p.force; positions are folded into @p box.
+  /// Only the particles with @p counted set (all if null) add to
+  /// constraint_forces().
   /// @throws SimulationError on overlap or wall penetration.
-  void add_forces(Particles &p, Vector3d const &box);
+  void add_forces(Particles &p, Vector3d const &box, char const *counted = nullptr);
+  /// Sums constraint_forces() over the ranks (each counted its own particles).
+  void sum_constraint_forces(communication::Communicator const &comm);
   double energy(Particles const &p, Vector3d const &box) const;
   /// Largest centre distance over all pair interactions (0 without any).
   double max_pair_range() const;

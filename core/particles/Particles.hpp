@@ -1,9 +1,8 @@
 /// @file Point particles (membrane nodes) stored as a structure of arrays.
 ///
-/// A particle's id is its index. All particles are local for now; a domain
-/// decomposition would keep this store per rank, append ghost copies after
-/// the n_local() owned ones and add a global-id map, without changing the
-/// force loops, which run over index ranges.
+/// A particle's id is its index in the system's store. A rank's working
+/// store during a run on several ranks (see Decomposition) holds a subset,
+/// in increasing id, and their ids in `id`.
 #pragma once
 
 #include "utils/Vector.hpp"
@@ -21,7 +20,8 @@ struct Particles {
   static void validate(Vector3d const &pos, Vector3d const &vel, double mass, int type);
 
   int size() const { return static_cast<int>(pos.size()); }
-  int n_local() const { return size(); }
+  /// The id of the particle at index @p i (its index when `id` is empty).
+  int id_of(int i) const { return id.empty() ? i : id[i]; }
   /// True when coordinate @p dim of particle @p i is held fixed (ESPResSo's fix).
   bool fixed(int i, int dim) const { return (fix[i] >> dim) & 1u; }
   /// Throws std::invalid_argument naming the parameter if @p id is not a particle.
@@ -35,6 +35,7 @@ struct Particles {
   std::vector<int> type;         ///< selects non-bonded interactions
   std::vector<int> cell;         ///< id of the cell the particle belongs to, -1 for none
   std::vector<std::uint8_t> fix; ///< bit k set: coordinate k is fixed
+  std::vector<int> id;           ///< per particle its id, where not its index (else empty)
 };
 
 } // namespace cellflow

@@ -170,6 +170,21 @@ class CellSystem:
         """How often the membrane contact has searched its candidates so far."""
         return self._system._core.contact_searches()
 
+    @property
+    def local_particles(self):
+        """How many particles this rank worked on in the last run: on several
+        ranks its own (the cells whose centroid its block holds, the free
+        particles in it) and ghost copies of the others' that come within
+        reach of them or of its lattice nodes; on one rank all of them."""
+        return self._system._core.held_particles()
+
+    @property
+    def distributions(self):
+        """How often the particles have been distributed over the ranks (at
+        the start of a run after a change, and when one has moved by more
+        than half a lattice spacing since the last time); 0 on one rank."""
+        return self._system._core.distributions()
+
 
 class Integrator:
     """Time integration; ``run(steps)`` advances the whole system."""

@@ -119,15 +119,16 @@ def test_lattice_state_refused_by_rank_zero_is_raised_on_all(tmp_path):
 
 
 def test_membrane_crossing_found_by_one_rank_is_raised_on_all(tmp_path):
-    # The ranks evaluate contiguous shares of the contact candidates: the
-    # last two of fourteen cells overlap, and their candidates lie in rank 1's
-    # share only. Both ranks raise SimulationError with rank 1's message.
+    # Each rank evaluates the contacts of the cells it holds: the last two
+    # of fourteen cells overlap, and only rank 1 holds them (it owns them, and
+    # they are too far from rank 0's cells to be its ghosts). Both ranks
+    # raise SimulationError with rank 1's message.
     messages = error_messages(tmp_path, "crossing")
     assert messages[0] == messages[1]
     assert "(cell 12) has crossed the membrane of cell 13" in messages[0]
     assert messages[0].endswith("[found by rank 1 of 2]")
     # with the first pair overlapping too, both ranks find a crossing: the
-    # first one in candidate order (rank 0's), as one rank would report
+    # lowest rank's (rank 0's, the first in cell order, as one rank reports)
     messages = error_messages(tmp_path, "crossings")
     assert messages[0] == messages[1]
     assert "(cell 0) has crossed the membrane of cell 1" in messages[0]
@@ -144,11 +145,13 @@ def serial_cell(tmp_path_factory):
 @pytest.mark.parametrize("grid", [[2, 1, 1], [1, 1, 2]], ids=["x", "z"])
 def test_coupled_cell_across_ranks_is_bit_identical(serial_cell, grid, tmp_path):
     # A 42-node cell carried by the flow across the rank boundary three
-    # times along x (or four along z) in 1000 steps. Every rank holds the
-    # particles; each stencil node's velocity comes from the rank that owns
-    # it (the others add zeros, which is exact), each rank spreads onto its
-    # own nodes: positions, velocities, forces and the fluid agree bit for
-    # bit, also after velocities were set with a coupling force pending.
+    # times along x (or four along z) in 1000 steps. The rank whose block
+    # holds its centroid owns it; the other holds a ghost copy while the
+    # cell is within reach of its block, and none when it is not (along x).
+    # Each stencil node's velocity comes from the rank that owns it, each
+    # rank spreads onto its own nodes, the ghost gets its forces from the
+    # owner: positions, velocities, forces and the fluid agree bit for bit,
+    # also after velocities were set with a coupling force pending.
     out = str(tmp_path / "cell")
     run("cell.py", 2, out, json.dumps(grid))
     start = np.array([7.0, 4.2, 3.9])
@@ -157,6 +160,14 @@ def test_coupled_cell_across_ranks_is_bit_identical(serial_cell, grid, tmp_path)
         rank = dict(np.load(f"{out}_{r}.npz"))
         for key in ("pos", "v", "f", "velocity", "volume"):
             assert np.array_equal(rank[key], serial_cell[key]), key
+        # the cell was distributed again as it moved (once per lattice
+        # spacing or so: it travels 44 along x and z), and along x it was
+        # away from each rank for a while (the boxes are 8 wide, the cell 4)
+        assert rank["distributions"] > 10
+        held = rank["held"]
+        assert held.max() == 42
+        if grid[0] == 2:
+            assert held.min() == 0
         # fluid + particle momentum P + F dt/2 is conserved on 2 ranks as on
         # one (before the velocities set at the end): round-off of 500 LB
         # steps of sums over 1024 nodes, measured 1.1e-11 (1 rank) and
@@ -165,6 +176,29 @@ def test_coupled_cell_across_ranks_is_bit_identical(serial_cell, grid, tmp_path)
         momentum = rank["momentum"]
         scale = np.linalg.norm(momentum[0])
         assert np.abs(momentum - momentum[0]).max() < 1e-12 * scale
+
+
+def test_free_particles_on_two_ranks_are_bit_identical(tmp_path):
+    # Forty free particles with Langevin noise, pushed against two walls
+    # (z = 1 and 9, one in each rank's half) and against each other. Each
+    # rank integrates its own and ghost copies of those within reach; the
+    # noise of a particle is that of its id, its pair forces are summed in
+    # the order of its partners' ids, and each rank adds its own particles'
+    # forces on the walls, summed over the ranks at the end (another order:
+    # round-off, 1e-13 of the force; measured 0 here).
+    run("free.py", 1, str(tmp_path / "s"))
+    run("free.py", 2, str(tmp_path / "p"))
+    serial = dict(np.load(str(tmp_path / "s_0.npz")))
+    assert np.abs(serial["walls"][:, 2]).min() > 1.0  # both walls are pushed
+    for r in range(2):
+        rank = dict(np.load(f"{tmp_path}/p_{r}.npz"))
+        for key in ("pos", "v", "f"):
+            assert np.array_equal(rank[key], serial[key]), key
+        assert np.allclose(rank["walls"], serial["walls"], rtol=0, atol=1e-13 * 40)
+        # once the particles have left the middle, each rank holds those
+        # near its wall only (the others are 4 apart through the periodic
+        # box, beyond the range and the margin, 1 each)
+        assert 0 < rank["held"][-1] < 40
 
 
 @pytest.fixture(scope="module")

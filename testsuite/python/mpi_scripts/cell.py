@@ -1,6 +1,7 @@
 """Run by test_mpi.py on 1 and on several ranks: a coupled spherical cell
-carried by a periodic flow across the rank boundaries several times (the
-particles are on every rank; the fluid is decomposed), with an LB step every
+carried by a periodic flow across the rank boundaries several times (it
+moves from rank to rank, with ghost copies where it comes near another
+rank's block; the fluid is decomposed), with an LB step every
 second MD step; then fluid velocities set while a coupling force is pending.
 Writes every rank's view to <out>_<rank>.npz."""
 import json
@@ -35,8 +36,11 @@ def conserved():
 # calculation), the balance holds right after one: at steps 1, 101, 201, ...
 system.integrator.run(1)
 momentum = [conserved()]
+held = [system.cell_system.local_particles]
 for _ in range(10):
-    system.integrator.run(100)
+    for _ in range(5):  # (runs in parts give the run in one)
+        system.integrator.run(20)
+        held.append(system.cell_system.local_particles)
     momentum.append(conserved())
 system.integrator.run(1)  # a coupling force is pending for the next LB step
 lbf[:, :, 3:5].velocity = [0.1, 0.2, -0.1]  # needs it on every rank (j = rho u - F/2)
@@ -44,4 +48,5 @@ system.integrator.run(21)
 p = system.part.all()
 np.savez(f"{out}_{cellflow.mpi.rank}.npz", pos=p.pos, v=p.v, f=p.f,
          velocity=lbf[:, :, :].velocity, momentum=np.array(momentum),
-         volume=cell.volume(), origin=cell.get_origin())
+         volume=cell.volume(), origin=cell.get_origin(), held=held,
+         distributions=system.cell_system.distributions)

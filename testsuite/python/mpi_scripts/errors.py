@@ -60,17 +60,17 @@ elif case == "lattice":
     except ValueError as e:
         result["error"] = str(e)
 elif case in ("crossing", "crossings"):
-    # six pairs of cells in contact (0.2 apart, within range) and then two
-    # that overlap by 0.4: their candidates come last, in the last rank's
-    # share (with a margin: the touching pairs have about as many each);
-    # "crossings": the first pair overlaps too, in rank 0's share
+    # six pairs of cells in contact (0.2 apart, within range) along z, split
+    # over the ranks, and then two that overlap by 0.4: rank 1 owns them, and
+    # rank 0 holds no ghost of them; "crossings": the first pair overlaps
+    # too, which rank 0 owns
     from cellflow.oif import OifCell, OifCellType, meshes
-    cells = cellflow.System(box_l=[80.0, 10.0, 10.0], time_step=0.01)
+    cells = cellflow.System(box_l=[10.0, 10.0, 80.0], time_step=0.01)
     sphere = OifCellType(system=cells, mesh=meshes.sphere(42, 1.5), ks=0.05, kb=0.01, kal=0.05,
                          kag=1.0, kv=1.0)
     second = 4.6 if case == "crossings" else 5.2
     for x in (2.0, second, 12.0, 15.2, 22.0, 25.2, 32.0, 35.2, 42.0, 45.2, 52.0, 55.2, 65.0, 67.6):
-        OifCell(cell_type=sphere, particle_type=0, origin=[x, 5.0, 5.0], particle_mass=1.0)
+        OifCell(cell_type=sphere, particle_type=0, origin=[5.0, 5.0, x], particle_mass=1.0)
     cells.non_bonded_inter[0, 0].membrane_contact.set_params(a=1e-3, n=1.2, cutoff=0.5)
     try:
         cells.integrator.run(1)
