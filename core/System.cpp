@@ -241,7 +241,7 @@ void System::agree(std::string const &error) const {
   if (reporter == comm.size())
     return;
   std::string message = error;
-  if (comm.size() > 1)
+  if (comm.size() > 1 && message.find(" [found by rank ") == std::string::npos)
     message +=
         " [found by rank " + std::to_string(reporter) + " of " + std::to_string(comm.size()) + "]";
   throw SimulationError(comm.broadcast(message, reporter));
@@ -332,8 +332,12 @@ void System::force_calc(long long step, bool spread_to_fluid) {
     add_membrane_forces(p);
     m_nonbonded.add_forces(p, m_box_l, m_split ? m_domain.own.data() : nullptr);
     m_constraint_forces_summed = !m_split;
+    // When every rank holds every cell, the ranks share out the contacts
+    // as outside a run; else each does those of its own cells.
+    bool const own_contacts = m_split && !m_domain.everywhere();
     m_contacts.add_forces(p, work_cells(), m_box_l,
-                          m_split ? communication::Communicator::self() : comm);
+                          own_contacts ? communication::Communicator::self() : comm,
+                          own_contacts ? &m_domain.own_cell : nullptr);
     if (m_langevin)
       m_langevin->add_forces(p, step, m_time_step);
   } catch (SimulationError const &e) {

@@ -28,8 +28,10 @@
 /// (which node is solid) is known on every rank. Node getters answer for the
 /// nodes this rank owns (owns()); totals and wall forces are summed over the
 /// ranks. Every function that changes the state or reads totals is collective.
-/// The particle coupling assumes every rank holds all particles (replicated):
-/// each rank builds the stencils of the particles that touch its block,
+/// The particle coupling: the ranks pass the particles they hold (their own
+/// and ghosts, see Decomposition; every particle whose stencil touches a
+/// rank's block is among them). Each rank builds the stencils of the
+/// particles that touch its block,
 /// computes the moments of the stencil nodes it owns, interpolates
 /// at the positions whose lowest stencil node it owns (with the values of the
 /// next blocks' first layers from their owners), and spreads the forces of

@@ -365,9 +365,12 @@ void MembraneContacts::find_candidates(Particles const &p, std::vector<oif::Cell
   // any piece of A and any image of a piece of B from below.
   m_allowance.assign(static_cast<std::size_t>(n_cells) * n_cells,
                      std::numeric_limits<double>::infinity());
+  // Pairs of two cells that this rank does not own act on no cell of its own.
+  auto const acts = [&](int ca, int cb) { return m_own.empty() || m_own[ca] || m_own[cb]; };
   for (int ca = 0; ca < n_cells; ++ca)
     for (int cb = ca + 1; cb < n_cells; ++cb)
-      if (table[p.type[cells[ca].first_particle] * types + p.type[cells[cb].first_particle]]) {
+      if (acts(ca, cb) &&
+          table[p.type[cells[ca].first_particle] * types + p.type[cells[cb].first_particle]]) {
         Vector3d const centres = 0.5 * (boxes[cb].lo + boxes[cb].hi - boxes[ca].lo - boxes[ca].hi);
         Vector3d const halves = 0.5 * (boxes[ca].hi - boxes[ca].lo + boxes[cb].hi - boxes[cb].lo);
         double const gap = (minimum_image(centres, box).cwiseAbs() - halves).cwiseMax(0.).norm();
@@ -398,7 +401,7 @@ void MembraneContacts::find_candidates(Particles const &p, std::vector<oif::Cell
     out.near_triangles.clear();
     out.edges.clear();
     for (int cb = 0; cb < n_cells; ++cb) {
-      if (ca == cb)
+      if (ca == cb || !acts(ca, cb))
         continue;
       int const ta = p.type[cells[ca].first_particle], tb = p.type[cells[cb].first_particle];
       auto const *ia = table[ta * types + tb];
@@ -771,10 +774,13 @@ MembraneContacts::contacts(Particles const &p, std::vector<oif::Cell> const &cel
   return m_contacts;
 }
 
-void MembraneContacts::use(communication::Communicator const &comm) const {
-  // Candidates found for other ranks' shares (or for one rank's own store)
-  // are searched again, on every rank of @p comm at once.
-  if (m_comm != &comm) {
+void MembraneContacts::use(communication::Communicator const &comm,
+                           std::vector<char> const *own_cells) const {
+  // Candidates found for other ranks' shares (or for one rank's own store),
+  // or for other own cells, are searched again, on every rank of @p comm at once.
+  std::vector<char> const none;
+  if (m_comm != &comm || (own_cells ? *own_cells : none) != m_own) {
+    m_own = own_cells ? *own_cells : none;
     m_valid = false;
     m_search_seconds.clear(); // (which split the search on every rank alike)
   }
@@ -782,8 +788,9 @@ void MembraneContacts::use(communication::Communicator const &comm) const {
 }
 
 void MembraneContacts::add_forces(Particles &p, std::vector<oif::Cell> const &cells,
-                                  Vector3d const &box, communication::Communicator const &comm) {
-  use(comm);
+                                  Vector3d const &box, communication::Communicator const &comm,
+                                  std::vector<char> const *own_cells) {
+  use(comm, own_cells);
   // one pass in node order: the same sums on any number of threads
   for (auto const &k : contacts(p, cells, box)) {
     Vector3d const f = k.ia->force(k.d) * k.direction;
@@ -795,7 +802,7 @@ void MembraneContacts::add_forces(Particles &p, std::vector<oif::Cell> const &ce
 double MembraneContacts::energy(Particles const &p, std::vector<oif::Cell> const &cells,
                                 Vector3d const &box,
                                 communication::Communicator const &comm) const {
-  use(comm);
+  use(comm, nullptr);
   double energy = 0.;
   for (auto const &k : contacts(p, cells, box))
     energy += k.ia->energy(k.d);

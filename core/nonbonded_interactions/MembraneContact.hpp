@@ -58,10 +58,13 @@ public:
 
   /// Adds the contact forces to p.force. Collective over @p comm, whose
   /// ranks hold the same particles and share the work: world() outside a
-  /// run; Communicator::self() for the particles a rank holds in a run.
+  /// run; Communicator::self() for the particles a rank holds in a run,
+  /// with @p own_cells (per cell, if not null) the cells it owns: pairs of
+  /// two other cells are left out (their forces are their owners').
   /// @throws SimulationError when a node has crossed another cell's membrane.
   void add_forces(Particles &p, std::vector<oif::Cell> const &cells, Vector3d const &box,
-                  communication::Communicator const &comm = communication::Communicator::world());
+                  communication::Communicator const &comm = communication::Communicator::world(),
+                  std::vector<char> const *own_cells = nullptr);
   /// The contact energy. Collective over @p comm, as add_forces().
   double
   energy(Particles const &p, std::vector<oif::Cell> const &cells, Vector3d const &box,
@@ -130,8 +133,9 @@ private:
   double m_skin = -1.;
   /// The ranks of the current add_forces() or energy() call, and of the candidates.
   mutable communication::Communicator const *m_comm = nullptr;
-  /// Sets m_comm; a change of ranks forgets the candidates.
-  void use(communication::Communicator const &comm) const;
+  /// Sets m_comm and m_own; a change of either forgets the candidates.
+  void use(communication::Communicator const &comm, std::vector<char> const *own_cells) const;
+  mutable std::vector<char> m_own; ///< per cell: owned here (empty: all)
   // the Verlet list: candidates, and the positions and skin they were found for
   mutable bool m_valid = false;
   mutable std::vector<CellPair> m_cell_pairs;

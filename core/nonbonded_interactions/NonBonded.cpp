@@ -161,12 +161,12 @@ void NonBondedInteractions::for_each_pair(Particles const &p, Vector3d const &bo
 
 template <typename F>
 void NonBondedInteractions::for_each_wall_contact(Particles const &p, Vector3d const &box,
-                                                  F f) const {
+                                                  char const *only, F f) const {
   for (int k = 0; k < static_cast<int>(m_constraints.size()); ++k) {
     auto const &shape = *m_constraints[k].shape;
     for (int i = 0; i < p.size(); ++i) {
       auto const *ia = table(p.type[i], m_constraints[k].particle_type);
-      if (!ia)
+      if (!ia || (only && !only[i]))
         continue;
       Vector3d normal;
       double const d = shape.distance_and_normal(fold(p.pos[i], box), normal) - ia->offset;
@@ -214,16 +214,15 @@ void NonBondedInteractions::build_pair_list(Particles const &p, Vector3d const &
   ++m_builds;
 }
 
-void NonBondedInteractions::add_forces(Particles &p, Vector3d const &box, char const *counted) {
+void NonBondedInteractions::add_forces(Particles &p, Vector3d const &box, char const *only) {
   update_type_table(p);
   int const n = p.size();
   std::fill(m_constraint_forces.begin(), m_constraint_forces.end(), Vector3d::Zero());
-  for_each_wall_contact(p, box,
+  for_each_wall_contact(p, box, only,
                         [&](int k, int i, SoftSphere const &ia, double d, Vector3d const &normal) {
                           Vector3d const f = ia.force(d) * normal;
                           p.force[i] += f;
-                          if (!counted || counted[i])
-                            m_constraint_forces[k] -= f;
+                          m_constraint_forces[k] -= f;
                         });
   if (max_pair_range() <= 0.)
     return;
@@ -233,6 +232,8 @@ void NonBondedInteractions::add_forces(Particles &p, Vector3d const &box, char c
   // to one particle); the pair force is antisymmetric to the last bit, since
   // x_i - x_j = -(x_j - x_i) exactly in floating point.
   int const overlapping = first_index(n, [&](int i) {
+    if (only && !only[i])
+      return false;
     Vector3d f = Vector3d::Zero();
     bool overlap = false;
     for (int e = m_first[i]; e < m_first[i + 1]; ++e) {
@@ -274,9 +275,9 @@ void NonBondedInteractions::sum_constraint_forces(communication::Communicator co
 double NonBondedInteractions::energy(Particles const &p, Vector3d const &box) const {
   update_type_table(p);
   double energy = 0.;
-  for_each_wall_contact(p, box, [&](int, int, SoftSphere const &ia, double d, Vector3d const &) {
-    energy += ia.energy(d);
-  });
+  for_each_wall_contact(
+      p, box, nullptr,
+      [&](int, int, SoftSphere const &ia, double d, Vector3d const &) { energy += ia.energy(d); });
   double const range = max_pair_range();
   if (range > 0.)
     for_each_pair(p, box, range, [&](int i, int j, Vector3d const &dist) {

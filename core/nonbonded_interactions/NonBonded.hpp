@@ -62,11 +62,11 @@ public:
   std::vector<Vector3d> const &constraint_forces() const { return m_constraint_forces; }
 
   /// Adds the repulsive forces to p.force; positions are folded into @p box.
-  /// Only the particles with @p counted set (all if null) add to
-  /// constraint_forces().
+  /// Only the particles with @p only set (all if null) get theirs and add
+  /// to constraint_forces() (a rank's own particles; the others are partners).
   /// @throws SimulationError on overlap or wall penetration.
-  void add_forces(Particles &p, Vector3d const &box, char const *counted = nullptr);
-  /// Sums constraint_forces() over the ranks (each counted its own particles).
+  void add_forces(Particles &p, Vector3d const &box, char const *only = nullptr);
+  /// Sums constraint_forces() over the ranks (each added its own particles').
   void sum_constraint_forces(communication::Communicator const &comm);
   double energy(Particles const &p, Vector3d const &box) const;
   /// Largest centre distance over all pair interactions (0 without any).
@@ -79,8 +79,10 @@ private:
   /// minimum-image vector from j to i.
   template <typename F>
   void for_each_pair(Particles const &p, Vector3d const &box, double range, F f) const;
+  /// Calls f(k, i, ia, d, normal) for every particle i (with @p only set, if
+  /// not null) within range of constraint k.
   template <typename F>
-  void for_each_wall_contact(Particles const &p, Vector3d const &box, F f) const;
+  void for_each_wall_contact(Particles const &p, Vector3d const &box, char const *only, F f) const;
 
   /// Dense [type1 * n + type2] table of the interactions for the types of @p p
   /// and of the constraints.

@@ -166,6 +166,7 @@ void Decomposition::distribute(Particles const &all, std::vector<oif::Cell> cons
   for (auto const &unit : units)
     std::fill_n(m_owner_of.begin() + unit.first, unit.count, unit.owner);
   m_at = p.pos;
+  m_everywhere = comm.min(p.size() == n ? 1 : 0) == 1;
   m_margin = margin;
   m_distributed = true;
   ++m_distributions;

@@ -57,6 +57,9 @@ public:
   void forget() { m_distributed = false; }
   /// How often the particles have been distributed so far.
   long long distributions() const { return m_distributions; }
+  /// Whether every rank holds every particle (a system smaller than the
+  /// ghost layers): then the stores are the same on every rank.
+  bool everywhere() const { return m_everywhere; }
 
   /// The store: p.id holds the particles' ids, p.cell their cells' ids.
   Particles particles;
@@ -81,6 +84,7 @@ public:
 
 private:
   bool m_distributed = false;
+  bool m_everywhere = false;
   long long m_distributions = 0;
   double m_margin = 0.;
   std::vector<Vector3d> m_at;    ///< the store's positions when distributed

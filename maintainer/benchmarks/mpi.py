@@ -12,12 +12,8 @@ reference measured in the same run (the same two cores without messages):
   in the 20 um x 30 um tube at H_T 0.45 (46 cells, bound by the membrane
   contacts; the first run seeds the cells and keeps them for the next).
 
-The particles are on every rank (not decomposed yet): the ranks share out
-the membrane forces (by cells), the membrane contacts (by candidates) and
-the coupling forces (by the owner of each particle's stencil; each rank
-builds the stencils of the particles that touch its block only), but every
-rank does the rest of the cell work (the soft-sphere pairs, the integration)
-for all particles. ESPResSo 4.2 runs 64^3 at 7.6 MLUPS on one rank and 13.2 on two
+The particles are decomposed during a run: each rank works on its own
+cells and on ghost copies of those within reach (doc/lb.md). ESPResSo 4.2 runs 64^3 at 7.6 MLUPS on one rank and 13.2 on two
 here (the brief's yardstick).
 
 Usage (after the build):

@@ -10,11 +10,12 @@ What a rank does per LB step, from the code (core/lb/LBFluid.cpp):
   (fill_ghosts or fold_ghosts, alternating with the AA step);
 - one reduction of one int (the stability flag), plus one of 19 doubles per
   boundary when there are walls (their forces);
-- with cells (the last part): the cell work of its share of the cells and,
-  since every rank holds every particle (doc/lb.md), work for all particles
-  (stencil owners, the coupling's and the integrator's passes, force
-  checks) and two all-gathers of every particle's force (24 B each).
-
+- with cells (the last part): the cell work of its own cells and of ghost
+  copies of the other ranks' cells within reach (core/particles/
+  Decomposition.hpp), two point-to-point exchanges of the ghosts' forces
+  (24 B per ghost particle each) with the ranks that hold them, and four
+  reductions of one int (the agreement on errors and on distributing the
+  particles again).
 Measured here: t_node (1 rank, 128 x 128 x 64; a 16^3 block, in cache, is
 shown too: its cost per node is lower, loop overheads included, so t_node
 is pessimistic for the small blocks of strong scaling), and the cost of the
@@ -25,21 +26,19 @@ measured): a network of 12.5 GB/s per rank pair and 2 us per message
 of communication with the update (the code does not overlap yet).
 
 The cells: cells.py's 100 RBCs in 60^3 (37,400 particles), with and
-without the cells, on 1 and 2 ranks. With W the cell work of one rank (the
-step with cells less the fluid alone), of which R is done by every rank for
-all particles and W - R splits, 2 ranks take (W - R)/2 + R + X, X the
-sharing of the forces and the waits. Counted as work for all particles,
-R_2 = R + 2X = 2 (cells less fluid on 2 ranks) - W is what a second rank
-does not save (an upper bound of R, measured in the same run as W). Weak
-scaling puts 100 cells and 60^3 nodes on each rank:
-- today's code does R_2 for all P x 100 cells on every rank and receives
-  their forces over the network (48 B per particle);
-- the decomposition planned in doc/lb.md would do R_2 for its own and its
-  ghost cells only, and send their positions and velocities (48 B per ghost
-  particle) to its 26 neighbours. Ghosts are the cells within h = 6 um (a
-  cell's radius, the stencil and a skin) of the block's faces:
-  (60 + 2h)^3/60^3 - 1 = 0.73 of its own cells on a cubic grid of ranks.
-Both assume that the measured costs per particle stay as they are.
+without the cells, on 1 and 2 ranks (split along z). W is the cell work of
+one rank (the step with cells less the fluid alone). On 2 ranks each does
+half of it for its own cells plus G_2 = (cells less fluid on 2 ranks) - W/2
+for its ghosts (their stencils, integration and force checks) and the
+exchanges, measured in the same run with the number of ghost particles of
+rank 0: G_2 per ghost particle is the model's cost of a ghost. The ghosts
+on 2 ranks are the cells within a depth h of the block's two faces, which
+gives h; weak scaling puts 100 cells and 60^3 nodes on each rank of a
+cubic grid, with (60 + 2h)^3/60^3 - 1 ghosts per own particle, each
+costing what one costs here, plus its forces over the network (48 B per
+ghost particle), 2 x 26 messages and 4 allreduces per step. The cost of a
+ghost measured here includes this machine's exchange, so the network is
+counted twice: a pessimistic model.
 
 Usage (after the build):  ./build/cellflow maintainer/benchmarks/mpi_model.py [--quick]
 """
@@ -61,7 +60,8 @@ def measure(config):
         import cells
         system = cells.suspension(config["cells"], 100)
         system.lb._core.total_mass()  # a collective: the ranks start together
-        return {"step": cells.timed(system, config["steps"], config["repeats"])}
+        return {"step": cells.timed(system, config["steps"], config["repeats"]),
+                "held": system.cell_system.local_particles}
     nx, ny, nz = config["shape"]
     system = cellflow.System(box_l=[nx, ny, nz], time_step=1.0)
     lbf = cellflow.lb.LBFluid(agrid=1.0, tau=1.0, density=1.0, kinematic_viscosity=1 / 6,
@@ -168,38 +168,38 @@ def cells_model(steps, repeats):
     """The cell part of the model (see the module docstring)."""
     def suspension(cells, ranks):
         return run({"kind": "suspension", "cells": cells, "steps": max(10, steps),
-                    "repeats": repeats}, ranks)["step"]
-    fluid1, cells1 = suspension(False, 1), suspension(True, 1)
-    fluid2, cells2 = suspension(False, 2), suspension(True, 2)
-    particles, cells = 37400, 100
+                    "repeats": repeats}, ranks)
+    fluid1, cells1 = suspension(False, 1)["step"], suspension(True, 1)["step"]
+    fluid2, two = suspension(False, 2)["step"], suspension(True, 2)
+    cells2, held = two["step"], two["held"]
+    particles, side = 37400, 60
     work = cells1 - fluid1
-    replicated = max(0.0, 2 * (cells2 - fluid2) - work)
+    ghosts2 = max(1, held - particles // 2)  # rank 0's ghost particles
+    overhead = max(0.0, (cells2 - fluid2) - work / 2)
+    per_ghost = overhead / ghosts2
+    depth = ghosts2 / (2 * particles / side)  # two faces of 60 x 60
     print(f"measured, 100 RBCs in 60^3 ({particles} particles): {1e3 * cells1:.2f} ms per step "
           f"on 1 rank ({1e3 * fluid1:.2f} the fluid alone), {1e3 * cells2:.2f} on 2 "
-          f"({1e3 * fluid2:.2f}): cell work W = {1e3 * work:.2f} ms, of which a second rank "
-          f"does not save R_2 = {1e3 * replicated:.2f} ms "
-          f"({1e9 * replicated / particles:.0f} ns per particle)")
-    own = work - replicated  # the part that splits, for one rank's 100 cells
-    ghosts = (60 + 2 * 6) ** 3 / 60 ** 3 - 1
+          f"({1e3 * fluid2:.2f}): cell work W = {1e3 * work:.2f} ms; rank 0 holds {held} "
+          f"particles, {ghosts2} of them ghosts (a layer {depth:.1f} deep at each face), "
+          f"which with the exchanges cost G_2 = {1e3 * overhead:.2f} ms "
+          f"({1e9 * per_ghost:.0f} ns per ghost particle)")
     print("weak scaling with cells, 100 RBCs and 60^3 nodes per rank, cubic grids "
           "(ms per step, efficiency):")
-    print(f"{'ranks':>6} {'today':>16} {'decomposed':>16}")
-    block = [60, 60, 60]
+    print(f"{'ranks':>6} {'ghosts':>8} {'step':>8} {'efficiency':>10}")
+    block = [side, side, side]
     for ranks in (1, 8, 64, 512, 4096):
         grid = cube_grid(ranks)
         _, _, halo, reduce = predict(block, grid, 0.0)  # the messages of the fluid
-        fluid = fluid1 + halo + reduce
-        ideal = fluid + work
-        if ranks == 1:
-            today = planned = ideal
-        else:
-            gathered = 2 * 24 * particles * (ranks - 1) / BANDWIDTH
-            today = fluid + own + replicated * ranks + gathered
-            sent = 48 * particles * ghosts / BANDWIDTH + 26 * LATENCY  # 26 neighbours
-            planned = fluid + own + replicated * (1 + ghosts) + sent
-        print(f"{ranks:>6} {1e3 * today:8.2f} {ideal / today:7.0%} "
-              f"{1e3 * planned:8.2f} {ideal / planned:7.0%}")
-
+        ideal = fluid1 + work
+        ghosts = 0
+        step = ideal
+        if ranks > 1:
+            ghosts = round(particles * ((side + 2 * depth) ** 3 / side ** 3 - 1))
+            sent = 48 * ghosts / BANDWIDTH + 2 * 26 * LATENCY
+            agree = 4 * 2 * math.log2(ranks) * LATENCY
+            step = ideal + halo + reduce + per_ghost * ghosts + sent + agree
+        print(f"{ranks:>6} {ghosts:>8} {1e3 * step:8.2f} {ideal / step:10.0%}")
 
 if __name__ == "__main__":
     main()

@@ -21,12 +21,16 @@ each is a rank. Every rank runs the whole script with the same arguments:
   one rank never leaves the others waiting;
 - a run started without ``mpiexec`` is one rank and never starts MPI.
 
-Every rank holds all particles (they are not decomposed yet). The ranks
-share out the membrane forces (by cells) and the membrane contacts (by
-candidates) and join the results exactly, so that every rank has all forces;
-each coupling force is computed by the rank that owns the particle's
-stencil (its lowest node) and shared the same way. A run gives the one-rank
-trajectory bit for bit. Queries that need the shared work, such as
+Between runs every rank holds every particle. During a run
+(``system.integrator.run``) the particles are decomposed: a rank owns the
+cells whose centroid its block holds (and the free particles in it),
+computes their forces, and holds ghost copies of the other ranks' cells
+within reach of its own or of its lattice nodes, whose forces come from
+their owners; each coupling force is computed by the rank that owns the
+particle's stencil (its lowest node). The particles are distributed again
+when one has moved by more than half a lattice spacing, and joined on every
+rank at the end of the run. A run gives the one-rank trajectory bit for
+bit. Queries that need the shared work, such as
 ``system.analysis_energy()``, are collective. A checkpoint written on N
 ranks restarts on N or on any other number (``cellflow.checkpoint``). Rank
 0 alone gathers and writes the fluid of checkpoints, LB snapshots and VTK

@@ -201,6 +201,22 @@ def test_free_particles_on_two_ranks_are_bit_identical(tmp_path):
         assert 0 < rank["held"][-1] < 40
 
 
+def test_contact_across_ranks_is_bit_identical(tmp_path):
+    # Two cells pressed together across the rank boundary, and one more in
+    # each half that the other rank does not hold: each rank evaluates the
+    # contacts of its own cells with every cell it holds (a pair of two
+    # ghosts is left out), and the ghosts get their forces from the owners.
+    run("contact.py", 1, str(tmp_path / "s"))
+    run("contact.py", 2, str(tmp_path / "p"))
+    serial = dict(np.load(str(tmp_path / "s_0.npz")))
+    assert serial["contact"] > 0.  # the pressed cells are in contact
+    for r in range(2):
+        rank = dict(np.load(f"{tmp_path}/p_{r}.npz"))
+        for key in ("pos", "v", "f", "contact", "volume"):
+            assert np.array_equal(rank[key], serial[key]), key
+        assert (rank["held"] == 3 * 42).all()  # its two cells and a ghost
+
+
 @pytest.fixture(scope="module")
 def serial_cells(tmp_path_factory):
     runs = {}
