@@ -25,8 +25,9 @@ measured): a network of 12.5 GB/s per rank pair and 2 us per message
 (100 Gb/s InfiniBand), an allreduce of 2 log2(P) latencies, and no overlap
 of communication with the update (the code does not overlap yet).
 
-The cells: cells.py's 100 RBCs in 60^3 (37,400 particles), with and
-without the cells, on 1 and 2 ranks (split along z). W is the cell work of
+The cells: cells.py's 100 RBCs in 60^3 (37,400 particles), moved by SHIFT
+along z so that cells straddle the rank boundaries, with and without the
+cells, on 1 and 2 ranks (split along z). W is the cell work of
 one rank (the step with cells less the fluid alone). On 2 ranks each does
 half of it for its own cells plus G_2 = (cells less fluid on 2 ranks) - W/2
 for its ghosts (their stencils, integration and force checks) and the
@@ -51,6 +52,10 @@ import fresh_process
 BANDWIDTH = 12.5e9  # B/s per message stream, assumed (100 Gb/s InfiniBand)
 LATENCY = 2e-6  # s per message, assumed
 CROSSING = 5  # populations of D3Q19 that cross a face
+# cells.py's suspension has its cells in layers that happen not to reach
+# across the split along z of 2 ranks (no ghosts); moved by 7.5 um along z
+# they straddle both boundaries, as cells in a large box do at every face
+SHIFT = 7.5
 
 
 def measure(config):
@@ -59,6 +64,9 @@ def measure(config):
     if config.get("kind") == "suspension":  # cells.py's 100 RBCs in 60^3, or its fluid
         import cells
         system = cells.suspension(config["cells"], 100)
+        if config["cells"]:  # the layers of cells moved onto the rank boundaries
+            p = system.part.all()
+            p.pos = p.pos + [0.0, 0.0, SHIFT]
         system.lb._core.total_mass()  # a collective: the ranks start together
         return {"step": cells.timed(system, config["steps"], config["repeats"]),
                 "held": system.cell_system.local_particles}
