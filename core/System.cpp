@@ -258,19 +258,17 @@ void System::distribute() {
   // of the box over the grid of ranks.
   auto const &comm = communication::Communicator::world();
   std::vector<Decomposition::Block> blocks(static_cast<std::size_t>(comm.size()));
-  Vector3i const grid = m_lb ? m_lb->rank_grid() : communication::rank_grid(comm.size(), {0, 0, 0});
+  Vector3i const grid = communication::rank_grid(comm.size(), {0, 0, 0});
   for (int r = 0; r < comm.size(); ++r) {
-    Vector3i const at(r % grid[0], r / grid[0] % grid[1], r / (grid[0] * grid[1]));
-    for (int a = 0; a < 3; ++a) {
-      if (m_lb) {
-        auto const [first, end] = m_lb->rank_block(r);
-        blocks[r].lo[a] = first[a] * m_lb->params().agrid;
-        blocks[r].hi[a] = end[a] * m_lb->params().agrid;
-      } else {
-        blocks[r].lo[a] = m_box_l[a] * at[a] / grid[a];
-        blocks[r].hi[a] = m_box_l[a] * (at[a] + 1) / grid[a];
-      }
+    if (m_lb) {
+      auto const [first, end] = m_lb->rank_block(r);
+      blocks[r] = {first.cast<double>() * m_lb->params().agrid,
+                   end.cast<double>() * m_lb->params().agrid};
+      continue;
     }
+    Vector3d const at(r % grid[0], r / grid[0] % grid[1], r / (grid[0] * grid[1]));
+    blocks[r] = {m_box_l.cwiseProduct(at).cwiseQuotient(grid.cast<double>()),
+                 m_box_l.cwiseProduct(at + Vector3d::Ones()).cwiseQuotient(grid.cast<double>())};
   }
   double const reach = std::max(m_nonbonded.max_pair_range(), m_contacts.max_range());
   // A stencil reaches half a lattice spacing beyond a block's nodes; the
@@ -299,22 +297,23 @@ void System::force_calc(long long step, bool spread_to_fluid) {
   // A failure below leaves partial forces: they must be recomputed next time.
   m_forces_valid = false;
   auto const &comm = communication::Communicator::world();
-  auto const report = [&](char const *what, Particles const &p, int i) {
+  auto const lost_message = [&](Particles const &p, int i) {
     std::ostringstream msg;
-    if (what[0] == 'p')
-      msg << "particle " << p.id_of(i) << " (cell " << p.cell[i] << ") is at "
-          << p.pos[i].transpose() << " at step " << step
-          << ": the run has become unstable (time step too large?)";
-    else
-      msg << "non-finite force on particle " << p.id_of(i) << " (cell " << p.cell[i] << ") at step "
-          << step << "; the membrane is probably broken (time step too large?)";
+    msg << "particle " << p.id_of(i) << " (cell " << p.cell[i] << ") is at " << p.pos[i].transpose()
+        << " at step " << step << ": the run has become unstable (time step too large?)";
+    return msg.str();
+  };
+  auto const broken_message = [&](Particles const &p, int i) {
+    std::ostringstream msg;
+    msg << "non-finite force on particle " << p.id_of(i) << " (cell " << p.cell[i] << ") at step "
+        << step << "; the membrane is probably broken (time step too large?)";
     return msg.str();
   };
   double const far = 1e12 * m_box_l.maxCoeff();
   {
     Particles const &p = work();
     int const lost = first_not_within(p.pos, far);
-    agree(lost < p.size() ? report("particle", p, lost) : std::string());
+    agree(lost < p.size() ? lost_message(p, lost) : std::string());
   }
   // the particles moved too far for their ghosts: distributed again
   if (m_split && comm.any(m_domain.moved_too_far())) {
@@ -330,8 +329,8 @@ void System::force_calc(long long step, bool spread_to_fluid) {
     // on the threads: a serial copy would keep the other threads waiting
     parallel_for(n, [&](int i) { p.force[i] = p.ext_force[i]; });
     add_membrane_forces(p);
+    m_constraint_forces_summed = !m_split; // (each rank adds its own particles')
     m_nonbonded.add_forces(p, m_box_l, m_split ? m_domain.own.data() : nullptr);
-    m_constraint_forces_summed = !m_split;
     // When every rank holds every cell, the ranks share out the contacts
     // as outside a run; else each does those of its own cells.
     bool const own_contacts = m_split && !m_domain.everywhere();
@@ -354,7 +353,7 @@ void System::force_calc(long long step, bool spread_to_fluid) {
                                 m_domain.share(f, items, owner, particle);
                               });
   int const broken = first_not_within(p.force, DBL_MAX); // not finite
-  agree(broken < n ? report("force", p, broken) : std::string());
+  agree(broken < n ? broken_message(p, broken) : std::string());
   m_forces_valid = true;
 }
 

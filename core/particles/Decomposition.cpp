@@ -4,7 +4,9 @@
 #include "utils/parallel.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 namespace cellflow {
@@ -46,14 +48,15 @@ void Decomposition::distribute(Particles const &all, std::vector<oif::Cell> cons
   // The units in id order: [first, first + count), cell or -1.
   struct Unit {
     int first, count, cell;
-    Box bounds; ///< of its particles, shifted with the centroid into the box
+    Box bounds;     ///< of its particles, shifted with the centroid into the box
+    Vector3d shift; ///< that shift
     int owner;
   };
   std::vector<Unit> units;
   for (int i = 0; i < n;) {
     int const c = all.cell[i];
     int const count = c >= 0 ? all_cells[c].type->mesh().n_nodes() : 1;
-    units.push_back({i, count, c, {Vector3d::Zero(), Vector3d::Zero()}, 0});
+    units.push_back({i, count, c, {Vector3d::Zero(), Vector3d::Zero()}, Vector3d::Zero(), 0});
     i += count;
   }
   int const n_units = static_cast<int>(units.size());
@@ -66,11 +69,10 @@ void Decomposition::distribute(Particles const &all, std::vector<oif::Cell> cons
       sum += all.pos[i];
     }
     Vector3d centroid = sum / unit.count;
-    for (int a = 0; a < 3; ++a) {
-      double const shift = box[a] * std::floor(centroid[a] / box[a]);
-      centroid[a] -= shift, lo[a] -= shift, hi[a] -= shift;
-    }
-    unit.bounds = {lo, hi};
+    for (int a = 0; a < 3; ++a)
+      unit.shift[a] = box[a] * std::floor(centroid[a] / box[a]);
+    centroid -= unit.shift;
+    unit.bounds = {lo - unit.shift, hi - unit.shift};
     // the block that holds the centroid (or, at a rounded edge, the nearest)
     double nearest = INFINITY;
     for (int r = 0; r < ranks; ++r) {
@@ -87,32 +89,56 @@ void Decomposition::distribute(Particles const &all, std::vector<oif::Cell> cons
         break;
     }
   });
-  // Per rank, the box around its block and its own units: a unit within the
-  // reach of it (plus the margin: both may move half of it) may act on an
-  // own one; a unit within the halo of the block (plus half the margin) may
-  // reach its lattice nodes.
-  std::vector<Box> own_region(static_cast<std::size_t>(ranks));
-  for (int r = 0; r < ranks; ++r)
-    own_region[r] = {blocks[r].lo, blocks[r].hi};
-  for (auto const &unit : units) {
-    Box &region = own_region[unit.owner];
-    region.lo = region.lo.cwiseMin(unit.bounds.lo);
-    region.hi = region.hi.cwiseMax(unit.bounds.hi);
-  }
-  std::vector<int> holders_at{0}, holders, held; // over all units; held: this rank's units
-  for (int u = 0; u < n_units; ++u) {
+  // A unit within the reach of another (plus the margin: both may move half
+  // of it) may act on it: the other's owner holds it. The pairs are found in
+  // bins by centroid, at least as wide as that plus the largest unit.
+  double extent = 0.;
+  for (auto const &unit : units)
+    extent = std::max(extent, (unit.bounds.hi - unit.bounds.lo).maxCoeff());
+  double const width = extent + reach + margin;
+  std::array<int, 3> bins;
+  for (int a = 0; a < 3; ++a)
+    bins[a] = static_cast<int>(std::clamp(std::floor(box[a] / width), 1., 64.));
+  auto const bin_of = [&](Unit const &unit, int a) {
+    double const centre = 0.5 * (unit.bounds.lo[a] + unit.bounds.hi[a]); // (its centroid's box)
+    double const folded = centre - box[a] * std::floor(centre / box[a]);
+    return std::clamp(static_cast<int>(folded / box[a] * bins[a]), 0, bins[a] - 1);
+  };
+  auto const flat = [&](int x, int y, int z) { return (x * bins[1] + y) * bins[2] + z; };
+  std::vector<std::vector<int>> in_bin(static_cast<std::size_t>(bins[0] * bins[1] * bins[2]));
+  for (int u = 0; u < n_units; ++u)
+    in_bin[flat(bin_of(units[u], 0), bin_of(units[u], 1), bin_of(units[u], 2))].push_back(u);
+  std::array<std::vector<int>, 3> offsets; // neighbour bins without repeats
+  for (int a = 0; a < 3; ++a)
+    offsets[a] = bins[a] >= 3 ? std::vector<int>{-1, 0, 1}
+                              : (bins[a] == 2 ? std::vector<int>{0, 1} : std::vector<int>{0});
+  std::vector<std::vector<int>> near_owners(static_cast<std::size_t>(n_units));
+  parallel_for(reach > 0. ? n_units : 0, [&](int u) {
     Unit const &unit = units[u];
-    for (int r = 0; r < ranks; ++r) {
-      Box const block{blocks[r].lo, blocks[r].hi};
-      if (r == unit.owner || unit.bounds.within(own_region[r], reach + margin, box) ||
-          (halo > 0. && unit.bounds.within(block, halo + 0.5 * margin, box))) {
-        holders.push_back(r);
-        if (r == me)
-          held.push_back(u);
-      }
-    }
-    holders_at.push_back(static_cast<int>(holders.size()));
-  }
+    int const b[3] = {bin_of(unit, 0), bin_of(unit, 1), bin_of(unit, 2)};
+    auto &owners = near_owners[u];
+    for (int dx : offsets[0])
+      for (int dy : offsets[1])
+        for (int dz : offsets[2])
+          for (int v : in_bin[flat((b[0] + dx + bins[0]) % bins[0], (b[1] + dy + bins[1]) % bins[1],
+                                   (b[2] + dz + bins[2]) % bins[2])])
+            if (units[v].owner != unit.owner &&
+                unit.bounds.within(units[v].bounds, reach + margin, box))
+              owners.push_back(units[v].owner);
+    std::sort(owners.begin(), owners.end());
+    owners.erase(std::unique(owners.begin(), owners.end()), owners.end());
+  });
+  // The owner and the owners of the units within reach hold a unit whole.
+  // The other ranks whose block it comes within the halo of (plus half the
+  // margin) hold the particles within that only, which may reach their
+  // lattice nodes: no force term of theirs needs the rest of it.
+  auto const whole = [&](int u, int r) {
+    auto const &near = near_owners[u];
+    return r == units[u].owner || std::binary_search(near.begin(), near.end(), r);
+  };
+  auto const in_halo = [&](Box const &b, int r) {
+    return halo > 0. && b.within({blocks[r].lo, blocks[r].hi}, halo + 0.5 * margin, box);
+  };
   // the store
   Particles &p = particles;
   p = Particles{};
@@ -120,19 +146,29 @@ void Decomposition::distribute(Particles const &all, std::vector<oif::Cell> cons
   own_cell.clear();
   owner.clear();
   own.clear();
-  m_unit.clear();
   m_holders_at.assign(1, 0);
   m_holders.clear();
   m_peer_of.assign(static_cast<std::size_t>(ranks), -1);
   m_peers.clear();
-  for (int u : held) {
+  std::vector<int> halo_ranks; // of one unit: the ranks that hold a part of it
+  for (int u = 0; u < n_units; ++u) {
     Unit const &unit = units[u];
-    int const local_unit = static_cast<int>(m_holders_at.size()) - 1;
-    if (unit.cell >= 0) {
+    bool const all_of_it = whole(u, me);
+    if (!all_of_it && !in_halo(unit.bounds, me))
+      continue;
+    halo_ranks.clear();
+    for (int r = 0; r < ranks; ++r)
+      if (!whole(u, r) && in_halo(unit.bounds, r))
+        halo_ranks.push_back(r);
+    if (all_of_it && unit.cell >= 0) {
       cells.push_back({all_cells[unit.cell].type, p.size()});
       own_cell.push_back(unit.owner == me);
     }
     for (int i = unit.first; i < unit.first + unit.count; ++i) {
+      Vector3d const x = all.pos[i] - unit.shift;
+      Box const point{x, x};
+      if (!all_of_it && !in_halo(point, me))
+        continue;
       p.pos.push_back(all.pos[i]);
       p.vel.push_back(all.vel[i]);
       p.force.push_back(all.force[i]);
@@ -144,17 +180,20 @@ void Decomposition::distribute(Particles const &all, std::vector<oif::Cell> cons
       p.id.push_back(i);
       owner.push_back(unit.owner);
       own.push_back(unit.owner == me);
-      m_unit.push_back(local_unit);
-    }
-    for (int h = holders_at[u]; h < holders_at[u + 1]; ++h) {
-      int const r = holders[h];
-      m_holders.push_back(r);
-      if (r != me && m_peer_of[r] < 0) {
-        m_peer_of[r] = static_cast<int>(m_peers.size());
-        m_peers.push_back(r);
+      // the ranks that hold this particle (in rank order)
+      for (int r = 0, h = 0; r < ranks; ++r) {
+        bool const part = h < static_cast<int>(halo_ranks.size()) && halo_ranks[h] == r;
+        h += part;
+        if (!(whole(u, r) || (part && in_halo(point, r))))
+          continue;
+        m_holders.push_back(r);
+        if (r != me && m_peer_of[r] < 0) {
+          m_peer_of[r] = static_cast<int>(m_peers.size());
+          m_peers.push_back(r);
+        }
       }
+      m_holders_at.push_back(static_cast<int>(m_holders.size()));
     }
-    m_holders_at.push_back(static_cast<int>(m_holders.size()));
   }
   // the peers in rank order (the messages do not depend on it)
   std::sort(m_peers.begin(), m_peers.end());
@@ -192,13 +231,18 @@ void Decomposition::share(Vector3d *data, int n, int const *item_owner, int cons
     int const o = item_owner[k];
     if (o != me) {
       int const q = m_peer_of[o];
-      if (q < 0)
-        throw std::logic_error("Decomposition::share: an item of a rank that does not hold it");
+      if (q < 0) { // a bug: the ranks would wait for each other for ever
+        std::fprintf(stderr,
+                     "Decomposition::share: rank %d: particle %d is rank %d's, which does "
+                     "not hold it\n",
+                     me, particles.id[particle ? particle[k] : k], o);
+        communication::Communicator::world().abort(70);
+      }
       m_cursor[q] += 3;
       continue;
     }
-    int const unit = m_unit[particle ? particle[k] : k];
-    for (int h = m_holders_at[unit]; h < m_holders_at[unit + 1]; ++h)
+    int const i = particle ? particle[k] : k;
+    for (int h = m_holders_at[i]; h < m_holders_at[i + 1]; ++h)
       if (int const r = m_holders[h]; r != me)
         m_send[m_peer_of[r]].insert(m_send[m_peer_of[r]].end(), data[k].data(), data[k].data() + 3);
   }

@@ -3,12 +3,15 @@
 /// Outside a run every rank holds every particle, so that getters, setters,
 /// checkpoints and writers see the same arrays everywhere. During a run
 /// (System::integrate()) a rank works on a store of its own: the units it
-/// owns, and ghost copies of the other ranks' units that can act on its own
-/// or on its lattice nodes before the particles are distributed again. A
-/// unit is a cell (all its nodes: every membrane term of a cell stays on one
-/// rank) or a free particle; a rank owns the cells whose centroid lies in
-/// its block, and the free particles in it, when the particles are
-/// distributed.
+/// owns, and ghost copies of the other ranks' particles that can act on its
+/// own or on its lattice nodes before the particles are distributed again.
+/// A unit is a cell (all its nodes: every membrane term of a cell stays on
+/// one rank) or a free particle; a rank owns the cells whose centroid lies
+/// in its block, and the free particles in it, when the particles are
+/// distributed. It holds whole the units within reach of its own (pair
+/// forces and membrane contacts need them whole), and of the others the
+/// particles within the halo of its block (their stencils may reach its
+/// lattice nodes).
 ///
 /// A ghost moves as the original does: it gets its force from the owner
 /// (membrane, repulsions, thermostat) and its coupling force from the rank
@@ -20,9 +23,9 @@
 ///
 /// The particles are distributed again when one has moved by more than half
 /// the margin along an axis since the last time: until then every unit that
-/// can come within the reach of an own unit, or within the halo of this
-/// rank's block, is held here. On one rank nothing of this is used: the
-/// system's store is the rank's store.
+/// can come within the reach of an own unit, and every particle that can
+/// come within the halo of this rank's block, is held here. On one rank nothing of this is used:
+/// the system's store is the rank's store.
 #pragma once
 
 #include "oif/CellType.hpp"
@@ -89,9 +92,8 @@ private:
   double m_margin = 0.;
   std::vector<Vector3d> m_at;    ///< the store's positions when distributed
   std::vector<int> m_owner_of;   ///< per particle of the system: its owner
-  std::vector<int> m_unit;       ///< per particle of the store: its unit of the store
-  std::vector<int> m_holders_at; ///< per unit of the store: its holders, from here
-  std::vector<int> m_holders;    ///< the ranks holding each unit (CSR of m_holders_at)
+  std::vector<int> m_holders_at; ///< per particle of the store: its holders, from here
+  std::vector<int> m_holders;    ///< the ranks holding each particle (CSR of m_holders_at)
   std::vector<int> m_peers;      ///< the other ranks that hold a unit this one holds
   std::vector<int> m_peer_of;    ///< per rank: its index in m_peers, or -1
   mutable std::vector<std::vector<double>> m_send, m_recv;

@@ -146,8 +146,8 @@ def serial_cell(tmp_path_factory):
 def test_coupled_cell_across_ranks_is_bit_identical(serial_cell, grid, tmp_path):
     # A 42-node cell carried by the flow across the rank boundary three
     # times along x (or four along z) in 1000 steps. The rank whose block
-    # holds its centroid owns it; the other holds a ghost copy while the
-    # cell is within reach of its block, and none when it is not (along x).
+    # holds its centroid owns it; the other holds ghost copies of the nodes
+    # within reach of its block, and none when it is far (along x).
     # Each stencil node's velocity comes from the rank that owns it, each
     # rank spreads onto its own nodes, the ghost gets its forces from the
     # owner: positions, velocities, forces and the fluid agree bit for bit,
@@ -166,8 +166,8 @@ def test_coupled_cell_across_ranks_is_bit_identical(serial_cell, grid, tmp_path)
         assert rank["distributions"] > 10
         held = rank["held"]
         assert held.max() == 42
-        if grid[0] == 2:
-            assert held.min() == 0
+        if grid[0] == 2:  # and near the other block, only its nodes near it
+            assert held.min() == 0 and ((held > 0) & (held < 42)).any()
         # fluid + particle momentum P + F dt/2 is conserved on 2 ranks as on
         # one (before the velocities set at the end): round-off of 500 LB
         # steps of sums over 1024 nodes, measured 1.1e-11 (1 rank) and
