@@ -24,8 +24,8 @@
 /// The particles are distributed again when one has moved by more than half
 /// the margin along an axis since the last time: until then every unit that
 /// can come within the reach of an own unit, and every particle that can
-/// come within the halo of this rank's block, is held here. On one rank nothing of this is used:
-/// the system's store is the rank's store.
+/// come within the halo of this rank's block, is held here. On one rank
+/// nothing of this is used: the system's store is the rank's store.
 #pragma once
 
 #include "oif/CellType.hpp"
