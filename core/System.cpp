@@ -317,7 +317,7 @@ void System::force_calc(long long step, bool spread_to_fluid) {
   }
   // the particles moved too far for their ghosts: distributed again
   if (m_split && comm.any(m_domain.moved_too_far())) {
-    collect();
+    m_domain.collect(m_particles); // (the wall forces are summed at the end of the run)
     m_domain.forget();
     distribute();
   }
