@@ -1172,6 +1172,7 @@ void LBFluid::update_stencil_nodes() {
       slot = static_cast<int>(st.node.size());
       st.node.push_back(node);
       st.local.push_back(stencil_local_index(node));
+      st.runs.push_back(static_cast<int>(st.by_node.size()));
       st.by_node.push_back(slot);
       if (ranks > 1 && face_owner(node) == me)
         st.face.push_back(slot);
@@ -1223,6 +1224,12 @@ void LBFluid::number_stencil_nodes() {
   st.first_local = static_cast<int>(
       std::find_if(st.by_node.begin(), st.by_node.end(), [&](int s) { return st.local[s] >= 0; }) -
       st.by_node.begin());
+  st.runs.clear();
+  for (int k = st.first_local, base = 0; k < slots; ++k)
+    if (int const at = st.local[st.by_node[k]]; st.runs.empty() || at - base >= 8) {
+      st.runs.push_back(k);
+      base = at;
+    }
   st.face.clear();
   auto const &comm = communication::Communicator::world();
   if (comm.size() > 1)
@@ -1253,39 +1260,50 @@ void LBFluid::interpolate_velocities(std::vector<Vector3d> const &pos, bool half
   int const first = st.first_local;
   for (int k = 0; k < first; ++k) // slot 0 and other ranks' nodes: their owners send them
     std::fill_n(values + 4 * by_node[k], 4, 0.);
-  // The nodes in lattice order (a cache line of populations serves the nodes
-  // of a row), eight at a time, one per lane of the vectors below (1.5-2.5%
-  // of the 100-RBC step faster than one by one). Still sparse for the
-  // hardware prefetcher: fetch the 19 populations of the nodes two groups
-  // ahead (16 nodes, as was best one by one).
-  constexpr int lanes = 8;
-  int const groups = (slots - first + lanes - 1) / lanes;
-  parallel_for(groups, [&](int g) {
-    int const k0 = first + lanes * g;
-    int const count = std::min(lanes, slots - k0);
-    if (k0 + 3 * lanes <= slots)
-      for (int l = 0; l < lanes; ++l)
-        if (std::int32_t const ahead = local[by_node[k0 + 2 * lanes + l]]; ahead >= 0)
-          for (int i = 0; i < Q; ++i)
-            __builtin_prefetch(n_of[i] + ahead);
-    std::int32_t idx[lanes];
-    for (int l = 0; l < lanes; ++l) // another rank's node appended since the numbering: -1
-      idx[l] = l < count ? local[by_node[k0 + l]] : -1;
+  // The nodes in lattice order, a run of nodes within eight padded indices
+  // at a time (Stencils::runs): the moments of the eight nodes from the run's
+  // first one on, one per lane of the vectors below, from one (unaligned)
+  // vector load of each population array; the run's nodes take theirs. A
+  // touched cache line of populations serves about four nodes here, and
+  // each run reads it once instead of once per node. The runs are sparse for
+  // the hardware prefetcher: fetch the lines of the run three ahead.
+  constexpr int lanes = 8, ahead = 3;
+  int const *runs = st.runs.data();
+  int const run_count = static_cast<int>(st.runs.size());
+  // The lanes past a run read nodes that no one needs; they stay within
+  // m_pop: the touched nodes are interior ones, the last of which is
+  // 1 + stride_y + stride_z before the end of its array, and no direction
+  // reads its last array at an offset above stride_y + stride_z - 6 (as
+  // long as every padded axis has 3 nodes or more).
+  std::ptrdiff_t const last_interior = m_block.size - 2 - m_block.stride_y - m_block.stride_z;
+  for (int i = 0; i < Q; ++i)
+    if (n_of[i] + last_interior + lanes > m_pop.data() + m_pop.size())
+      throw std::logic_error("LBFluid::interpolate_velocities: a run would read past the lattice");
+  parallel_for(run_count, [&](int r) {
+    int const k0 = runs[r], k1 = r + 1 < run_count ? runs[r + 1] : slots;
+    if (r + ahead < run_count)
+      if (std::int32_t const at = local[by_node[runs[r + ahead]]]; at >= 0)
+        for (int i = 0; i < Q; ++i) {
+          __builtin_prefetch(n_of[i] + at);
+          __builtin_prefetch(n_of[i] + at + lanes - 1);
+        }
+    std::int32_t const base = local[by_node[k0]];
+    if (base < 0) { // another rank's node appended since the numbering
+      std::fill_n(values + 4 * by_node[k0], 4, 0.);
+      return;
+    }
     Lanes8 n[Q];
     for (int i = 0; i < Q; ++i)
-      for (int l = 0; l < lanes; ++l)
-        n[i][l] = idx[l] >= 0 ? n_of[i][idx[l]] : 0.;
+      std::memcpy(&n[i], n_of[i] + base, sizeof(Lanes8));
     auto const [rho, jx, jy, jz] = node_moments(n, rho0);
     Lanes8 const inv_rho = 1. / rho;
     Lanes8 const f = inv_rho / to_lu;
     Lanes8 const ux = (jx + half_ext[0]) * f, uy = (jy + half_ext[1]) * f,
                  uz = (jz + half_ext[2]) * f;
-    for (int l = 0; l < count; ++l) {
-      double *const out = values + 4 * by_node[k0 + l];
-      if (idx[l] < 0)
-        out[0] = out[1] = out[2] = out[3] = 0.;
-      else
-        out[0] = ux[l], out[1] = uy[l], out[2] = uz[l], out[3] = inv_rho[l];
+    for (int k = k0; k < k1; ++k) {
+      int const l = local[by_node[k]] - base;
+      double *const out = values + 4 * by_node[k];
+      out[0] = ux[l], out[1] = uy[l], out[2] = uz[l], out[3] = inv_rho[l];
     }
   });
   // Each rank interpolates at the positions it answers for. Their stencils

@@ -315,6 +315,12 @@ private:
     /// slot 0 and the nodes of other ranks (until the next full numbering).
     std::vector<int> by_node;
     int first_local = 0;
+    /// The positions in by_node (from first_local on) where a run of slots
+    /// begins whose nodes lie within eight padded indices of the run's first
+    /// one (a node of another rank, appended since the last full numbering,
+    /// is a run of its own): one vector load of each population array
+    /// serves the whole run.
+    std::vector<int> runs;
     /// Per particle: the rank that answers for it (the owner of the
     /// particle's lowest stencil node index[8p]).
     std::vector<int> owner;

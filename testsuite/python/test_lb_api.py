@@ -215,6 +215,27 @@ def test_interpolation_of_many_points_is_that_of_each_point_alone():
     # the images, to the rounding of the shifted positions
     np.testing.assert_allclose(together[32:40], together[:8], rtol=0, atol=1e-15)
     assert np.abs(together[:16]).min() > 0.  # every point moves
+    # The moments of the touched nodes come in runs of up to eight padded
+    # indices, a lane each (the edge points reach the last interior node):
+    # against the trilinear sum of the node velocities, its weights
+    # renormalised over the fluid nodes, in both states of the in-place
+    # streaming (each reads the arrays at other offsets). 1e-17 of an 0.01
+    # velocity: the two sum in different orders.
+    shape = np.array([8, 8, 10])
+    for _ in range(2):
+        node_u = np.asarray(lbf[:, :, :].velocity)
+        low = np.floor(pos - 0.5).astype(int)
+        frac = pos - 0.5 - low
+        expected, total = np.zeros_like(pos), np.zeros(len(pos))
+        for corner in np.ndindex(2, 2, 2):
+            node = tuple(((low + corner) % shape).T)
+            weight = np.prod(np.where(corner, frac, 1 - frac), axis=1) * fluid[node]
+            expected += weight[:, None] * node_u[node]
+            total += weight
+        expected /= total[:, None]
+        np.testing.assert_allclose(lbf.get_interpolated_velocity(pos), expected, rtol=0,
+                                   atol=1e-17)
+        system.integrator.run(1)
 
 
 def test_parameters_near_the_limits_of_the_scheme_warn():
