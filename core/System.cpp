@@ -391,15 +391,21 @@ void System::integrate(long long n) {
     // reaction of the last coupling force, so this one is not spread again.
     if (particles && !m_forces_valid)
       force_calc(m_steps, false);
+    // Within the run, the last half kick of a step and the first of the
+    // next are one pass over the particles (bit for bit the two in turn).
+    if (particles && n > 0)
+      integrators::propagate_vel_pos(work(), m_time_step);
     for (long long i = 0; i < n; ++i) {
-      if (particles) {
-        integrators::propagate_vel_pos(work(), m_time_step);
+      if (particles)
         force_calc(m_steps + 1, true);
-      }
       if (m_lb && m_steps % interval == 0)
         m_lb->step();
-      if (particles)
-        integrators::propagate_vel(work(), m_time_step);
+      if (particles) {
+        if (i + 1 < n)
+          integrators::propagate_vel_then_vel_pos(work(), m_time_step);
+        else
+          integrators::propagate_vel(work(), m_time_step);
+      }
       ++m_steps;
       m_time += m_time_step;
     }

@@ -66,4 +66,26 @@ inline void propagate_vel(Particles &p, double dt) {
   });
 }
 
+/// propagate_vel() of one step and propagate_vel_pos() of the next in one
+/// pass over the arrays (they follow each other within a run): bit for bit
+/// the two in turn.
+inline void propagate_vel_then_vel_pos(Particles &p, double dt) {
+  if (p.size() == 0)
+    return;
+  if (any_fixed(p)) {
+    propagate_vel(p, dt);
+    propagate_vel_pos(p, dt);
+    return;
+  }
+  double *x = p.pos.data()->data(), *v = p.vel.data()->data();
+  double const *f = p.force.data()->data(), *m = p.mass.data();
+  parallel_for_simd(p.size(), [=](int i) {
+    for (int d = 0; d < 3; ++d) {
+      double const kick = 0.5 * dt * f[3 * i + d] / m[i];
+      v[3 * i + d] = (v[3 * i + d] + kick) + kick;
+      x[3 * i + d] += dt * v[3 * i + d];
+    }
+  });
+}
+
 } // namespace cellflow::integrators

@@ -27,6 +27,35 @@ def test_constant_force_is_integrated_exactly():
     assert np.allclose(p.f, [0.3, -0.1, 0.2])
 
 
+@pytest.mark.parametrize("fixed", [False, True])
+def test_one_run_of_n_steps_is_n_runs_of_one_step(fixed):
+    # Within a run, the last half kick of a step and the first half kick and
+    # drift of the next are one pass over the particles; between runs they
+    # are two. A coupled cell (forces that change every step), with one
+    # fixed coordinate or none (the general loop): bit for bit the same.
+    def run(chunks):
+        s = cellflow.System(box_l=[12.0] * 3, time_step=0.1)
+        lbf = cellflow.lb.LBFluid(agrid=1.0, tau=0.1, density=1.0, kinematic_viscosity=1.0,
+                                  ext_force_density=[1e-3, 0, 0])
+        s.lb = lbf
+        s.thermostat.set_lb(LB_fluid=lbf, gamma=1.0)
+        cell_type = OifCellType(system=s, mesh=meshes.sphere(162, 3.0), ks=0.05, kb=0.01,
+                                kal=0.01, kag=0.5, kv=0.9)
+        cell = OifCell(cell_type=cell_type, particle_type=0, origin=[6.0] * 3,
+                       particle_mass=1.0, rotate=[0.3, 0.2, 0.1])
+        if fixed:
+            s.part.by_ids([0]).fix = [False, True, False]
+        for steps in chunks:
+            s.integrator.run(steps)
+        p = s.part.all()
+        return np.concatenate([p.pos, p.v, p.f]), cell
+
+    together, cell = run([20])
+    assert np.abs(cell.get_velocity()).max() > 1e-4  # the fluid carries the cell
+    alone, _ = run([1] * 20)
+    assert np.array_equal(together, alone)
+
+
 def test_fixed_coordinates_do_not_move():
     s = make_system()
     p = s.part.add(pos=[5, 5, 5], v=[1, 1, 1], ext_force=[1, 1, 1], fix=[True, False, True])
