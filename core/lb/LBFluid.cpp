@@ -1371,8 +1371,6 @@ void LBFluid::spread_forces(std::vector<Vector3d> const &forces) {
   double const to_lu = m_params.force_density_to_lu();
   allocate_force_field();
   int const n = static_cast<int>(forces.size());
-  m_particle_f_lu.resize(forces.size());
-  parallel_for(n, [&](int p) { m_particle_f_lu[p] = forces[p] / (a * a * a) * to_lu; });
   int const slots = static_cast<int>(st.node.size());
   // Every node sums its contributions in particle order, from 0, whatever the
   // number of threads: each thread takes a range of slots, goes through all
@@ -1382,7 +1380,8 @@ void LBFluid::spread_forces(std::vector<Vector3d> const &forces) {
   double *slot_f = m_slot_f.data();
   int const *slot_of = st.slot.data();
   double const *weight = st.weight.data();
-  double const *f_lu = m_particle_f_lu.data()->data();
+  double const *force_of = forces.data()->data(); // three contiguous doubles each
+  double const a3 = a * a * a;
   char const *touches = st.touches.data(); // the others add nothing to this rank's nodes
   auto const add_range = [=](int lo, int hi) {
     std::fill(slot_f + 4 * static_cast<std::ptrdiff_t>(lo),
@@ -1390,7 +1389,8 @@ void LBFluid::spread_forces(std::vector<Vector3d> const &forces) {
     for (int p = 0; p < n; ++p) {
       if (!touches[p])
         continue;
-      Row4 const f = {f_lu[3 * p], f_lu[3 * p + 1], f_lu[3 * p + 2], 0.};
+      double const *const fp = force_of + 3 * p; // as a force density in lattice units
+      Row4 const f = {fp[0] / a3 * to_lu, fp[1] / a3 * to_lu, fp[2] / a3 * to_lu, 0.};
       for (int e = 8 * p; e < 8 * p + 8; ++e) {
         int const s = slot_of[e];
         if (s < lo || s >= hi)
@@ -1409,23 +1409,32 @@ void LBFluid::spread_forces(std::vector<Vector3d> const &forces) {
       add_range(static_cast<int>(static_cast<long long>(slots) * t / parts),
                 static_cast<int>(static_cast<long long>(slots) * (t + 1) / parts));
   }
+  // The sums into the force field, a run of nodes at a time (Stencils::runs;
+  // slot 0 and other ranks' nodes are not among them): the runs are sparse,
+  // so fetch the force lines of the run three ahead.
   std::ptrdiff_t const stride = m_block.size;
   double *const force = m_force.data();
   std::int32_t const *local = st.local.data();
   int const *by_node = st.by_node.data();
-  int const first = st.first_local; // before it: slot 0 and other ranks' nodes
-  constexpr int ahead = 8;          // the nodes are sparse: fetch their forces early
-  parallel_for(slots - first, [=](int k0) {
-    int const k = first + k0;
-    if (k + ahead < slots && local[by_node[k + ahead]] >= 0)
+  int const *runs = st.runs.data();
+  int const run_count = static_cast<int>(st.runs.size());
+  constexpr int ahead = 3;
+  parallel_for(run_count, [=](int r) {
+    if (r + ahead < run_count)
+      if (std::int32_t const at = local[by_node[runs[r + ahead]]]; at >= 0)
+        for (int c = 0; c < 3; ++c) {
+          __builtin_prefetch(force + c * stride + at, 1);
+          __builtin_prefetch(force + c * stride + at + 7, 1);
+        }
+    int const end = r + 1 < run_count ? runs[r + 1] : slots;
+    for (int k = runs[r]; k < end; ++k) {
+      int const s = by_node[k];
+      std::ptrdiff_t const idx = local[s];
+      if (idx < 0) // another rank's node appended since the numbering
+        continue;
       for (int c = 0; c < 3; ++c)
-        __builtin_prefetch(force + c * stride + local[by_node[k + ahead]], 1);
-    int const s = by_node[k];
-    std::ptrdiff_t const idx = local[s];
-    if (idx < 0) // another rank's node appended since the numbering
-      return;
-    for (int c = 0; c < 3; ++c)
-      force[c * stride + idx] += slot_f[4 * s + c];
+        force[c * stride + idx] += slot_f[4 * s + c];
+    }
   });
   m_force_active = true;
 }

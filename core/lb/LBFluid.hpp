@@ -414,9 +414,8 @@ private:
   std::vector<double> m_stencil_total;   ///< per particle: fluid weight before renormalising
   /// per slot: velocity (physical units) and 1/density (lattice units)
   aligned_vector<double> m_slot_values;
-  std::vector<double> m_face_send;       ///< per face slot (Stencils::face): its 4 values and node
-  std::vector<Vector3d> m_particle_f_lu; ///< per particle: force density to spread
-  aligned_vector<double> m_slot_f;       ///< per slot: the sum of its spread force densities, and 0
+  std::vector<double> m_face_send; ///< per face slot (Stencils::face): its 4 values and node
+  aligned_vector<double> m_slot_f; ///< per slot: the sum of its spread force densities, and 0
   Vector3d m_ext_force_lu = Vector3d::Zero();
   double m_gamma_shear = 0., m_gamma_bulk = 0., m_rho0_lu = 0.;
   long long m_steps = 0;
