@@ -804,7 +804,8 @@ namespace {
 /// j_z of one node (T = double) or of the nodes in the lanes of vectors (T =
 /// Lanes8). The sums skip the zero components of c_i but keep the order of i
 /// (the rounding of sum n_i c_i).
-template <typename T> std::array<T, 4> node_moments(T const *n, double rho0) {
+template <typename T>
+__attribute__((always_inline)) inline std::array<T, 4> node_moments(T const *n, double rho0) {
   T rho = rho0 + n[0];
   for (int i = 1; i < Q; ++i)
     rho += n[i];
