@@ -1274,8 +1274,8 @@ void LBFluid::interpolate_velocities(std::vector<Vector3d> const &pos, bool half
   // The lanes past a run read nodes that no one needs; they stay within
   // m_pop: the touched nodes are interior ones, the last of which is
   // 1 + stride_y + stride_z before the end of its array, and no direction
-  // reads its last array at an offset above stride_y + stride_z - 6 (as
-  // long as every padded axis has 3 nodes or more).
+  // reads its last array at an offset above stride_y + stride_z - 6 (a
+  // padded axis has at least 3 nodes).
   std::ptrdiff_t const last_interior = m_block.size - 2 - m_block.stride_y - m_block.stride_z;
   for (int i = 0; i < Q; ++i)
     if (n_of[i] + last_interior + lanes > m_pop.data() + m_pop.size())
@@ -1410,8 +1410,9 @@ void LBFluid::spread_forces(std::vector<Vector3d> const &forces) {
       add_range(static_cast<int>(static_cast<long long>(slots) * t / parts),
                 static_cast<int>(static_cast<long long>(slots) * (t + 1) / parts));
   }
-  // The sums into the force field, a run of nodes at a time (Stencils::runs;
-  // slot 0 and other ranks' nodes are not among them): the runs are sparse,
+  // The sums into the force field, a run of nodes at a time (Stencils::runs:
+  // from first_local on, so without slot 0; another rank's node appended
+  // since the numbering is a run of its own, skipped): the runs are sparse,
   // so fetch the force lines of the run three ahead.
   std::ptrdiff_t const stride = m_block.size;
   double *const force = m_force.data();
