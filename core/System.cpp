@@ -32,7 +32,7 @@ void System::set_time_step(double dt) {
       throw;
     }
   }
-  m_forces_valid = false;
+  set_up_changed();
 }
 
 int System::lb_interval() const {
@@ -61,7 +61,7 @@ void System::set_lb(std::shared_ptr<lb::LBFluid> fluid) {
       throw;
     }
   }
-  m_forces_valid = false;
+  set_up_changed();
   m_domain.forget(); // the blocks and the stencils' reach
 }
 
@@ -69,7 +69,7 @@ void System::clear_particles() {
   m_particles = Particles{};
   m_cells.clear();
   m_domain.forget();
-  m_forces_valid = false;
+  set_up_changed();
   m_nonbonded.invalidate_pairs();
   m_contacts.invalidate();
 }
@@ -89,7 +89,7 @@ int System::add_cell(std::shared_ptr<oif::CellType const> type, Vector3d const &
   for (auto const &node : type->mesh().nodes())
     m_particles.add(rotation * node + origin, Vector3d::Zero(), node_mass, particle_type, id);
   m_cells.push_back({std::move(type), first});
-  m_forces_valid = false;
+  set_up_changed();
   m_domain.forget();
   m_contacts.invalidate();
   return id;
@@ -109,7 +109,7 @@ void System::set_cell_type(int id, std::shared_ptr<oif::CellType const> type) {
           "OifCell", "cell_type", "a type with the same mesh (nodes and triangles)",
           type->mesh().n_nodes());
   m_cells[id].type = std::move(type);
-  m_forces_valid = false;
+  set_up_changed();
   m_domain.forget();
   m_contacts.invalidate();
 }
@@ -147,7 +147,7 @@ void System::set_soft_sphere(int type1, int type2, nonbonded::SoftSphere const &
   require(ia.range() < 0.5 * m_box_l.minCoeff(), "SoftSphere", "cutoff + offset",
           "< half the smallest box length", ia.range());
   m_nonbonded.set_soft_sphere(type1, type2, ia);
-  m_forces_valid = false;
+  set_up_changed();
   m_domain.forget(); // the reach
 }
 
@@ -155,23 +155,23 @@ void System::set_membrane_contact(int type1, int type2, nonbonded::SoftSphere co
   require(ia.range() < 0.5 * m_box_l.minCoeff(), "membrane_contact", "cutoff + offset",
           "< half the smallest box length", ia.range());
   m_contacts.set(type1, type2, ia);
-  m_forces_valid = false;
+  set_up_changed();
   m_domain.forget(); // the reach
 }
 
 int System::add_constraint(std::shared_ptr<shapes::Shape const> shape, int particle_type) {
-  m_forces_valid = false;
+  set_up_changed();
   return m_nonbonded.add_constraint(std::move(shape), particle_type);
 }
 
 void System::set_langevin(std::optional<Langevin> thermostat) {
   m_langevin = std::move(thermostat);
-  m_forces_valid = false;
+  set_up_changed();
 }
 
 void System::set_lb_coupling(std::optional<coupling::LBCoupling> lb_coupling) {
   m_lb_coupling = std::move(lb_coupling);
-  m_forces_valid = false;
+  set_up_changed();
   m_domain.forget(); // the stencils' reach
 }
 

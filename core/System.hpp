@@ -20,6 +20,7 @@
 
 #include <Eigen/Core>
 
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
@@ -49,7 +50,7 @@ public:
   /// Write access; marks the forces as out of date, and the pair and
   /// contact lists (a type may change what interacts).
   Particles &particles_mut() {
-    m_forces_valid = false;
+    set_up_changed();
     m_nonbonded.invalidate_pairs();
     m_contacts.invalidate();
     m_domain.forget();
@@ -105,6 +106,12 @@ public:
   /// step uses them as an uninterrupted run would).
   void restore(long long steps, double time, std::vector<Vector3d> const &forces);
   bool forces_valid() const { return m_forces_valid; }
+  /// Counts the changes of the set-up through this class (particles, cells,
+  /// interactions, thermostat, coupling, fluid, time step); a run leaves it
+  /// as it is. The Python stability check compares it instead of the
+  /// particles' masses and types, which take a copy each (30 ms at 150,000
+  /// particles).
+  std::uint64_t set_up_version() const { return m_set_up_version; }
 
   /// The per-particle conditions of the explicit friction steps (LB coupling,
   /// Langevin), checked when a run starts. @throws StabilityError
@@ -152,6 +159,12 @@ private:
   std::optional<Langevin> m_langevin;
   std::optional<coupling::LBCoupling> m_lb_coupling;
   bool m_forces_valid = false;
+  std::uint64_t m_set_up_version = 0;
+  /// The forces are out of date, and the set-up is another (set_up_version()).
+  void set_up_changed() {
+    m_forces_valid = false;
+    ++m_set_up_version;
+  }
   bool m_split = false; ///< a run of several ranks: work() is m_domain's
   bool m_constraint_forces_summed = true;
   Decomposition m_domain;

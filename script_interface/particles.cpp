@@ -216,6 +216,7 @@ void bind_particles(py::module_ &m, py::class_<System, std::shared_ptr<System>> 
              s.restore(steps, time, f);
            })
       .def_property_readonly("forces_valid", &System::forces_valid)
+      .def_property_readonly("set_up_version", &System::set_up_version)
       .def("soft_sphere_pairs",
            [](System const &s) { return soft_sphere_rows(s.nonbonded().pairs()); })
       .def("lb_coupling_state", [](System const &s) -> py::object {

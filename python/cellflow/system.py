@@ -58,15 +58,16 @@ class System:
                                                  minimum=1)
 
     def _check_stability(self):
-        parts = self.part.all()
         core = self._core
-        if len(parts) == 0 or not self.stability_check:
+        if core.n_particles == 0 or not self.stability_check:
             self._stability = (None, None)   # check again when it is back on
             return
         fluid = self._lb
+        # the core counts the changes of masses, types, cells, frictions and
+        # time step (set_up_version): no copy of the particles' arrays here,
+        # which took longer than a step of 400 RBCs
         settings = (self.time_step, repr(self._thermostat.lb), repr(self._thermostat.langevin),
-                    len(self.cells), parts.mass.tobytes(), parts.type.tobytes(),
-                    tuple(core.lb_gamma_of(int(t)) for t in np.unique(parts.type)),
+                    len(self.cells), core.set_up_version,
                     None if fluid is None else (id(fluid), fluid.agrid, fluid.density))
         checked, step = self._stability
         if settings == checked and core.steps - step < self._stability_check_interval:

@@ -96,7 +96,8 @@ def test_positions_set_by_hand_are_checked_at_the_next_run():
 def test_the_check_runs_at_the_start_and_every_interval(monkeypatch):
     # The shape changes during a run, so the check repeats every
     # stability_check_interval steps (at the start of a chunk), and when a
-    # run starts with other settings (here: masses) or positions set by hand.
+    # run starts with other settings (here: masses, then types) or positions
+    # set by hand; not when a run starts with nothing changed.
     system = cellflow.System(box_l=[10.0] * 3, time_step=0.1)
     OifCell(cell_type=OifCellType(system=system, mesh=meshes.sphere(42, 1.0), kslin=1.0),
             particle_type=0, origin=[5.0] * 3)
@@ -112,7 +113,10 @@ def test_the_check_runs_at_the_start_and_every_interval(monkeypatch):
     system.integrator.run(100)
     system.part.all().pos = system.part.all().pos
     system.integrator.run(100)
-    assert steps == [0, 500, 1000, 1300, 1400]
+    system.integrator.run(100)
+    system.part.all().type = 1
+    system.integrator.run(100)
+    assert steps == [0, 500, 1000, 1300, 1400, 1600]
     with pytest.raises(ValueError, match="'stability_check_interval'"):
         system.stability_check_interval = 0
 
