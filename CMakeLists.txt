@@ -53,6 +53,11 @@ if(CELLFLOW_SANITIZE)
   target_link_options(cellflow_warnings INTERFACE -fsanitize=address,undefined)
 endif()
 
+# a micro-benchmark of the population layout (maintainer/benchmarks/lattice_layout.cpp);
+# built only on request
+add_executable(lattice_layout_benchmark EXCLUDE_FROM_ALL maintainer/benchmarks/lattice_layout.cpp)
+target_link_libraries(lattice_layout_benchmark PRIVATE cellflow_warnings)
+
 enable_testing()
 add_subdirectory(core)
 add_subdirectory(script_interface)
