@@ -106,9 +106,9 @@ void bind_particles(py::module_ &m, py::class_<System, std::shared_ptr<System>> 
       .def("get_mass",
            [](System const &s, Ids const &ids) {
              check_ids(s, ids);
-             std::vector<double> out;
-             for (int id : ids)
-               out.push_back(s.particles().mass[id]);
+             Eigen::VectorXd out(ids.size()); // a numpy array, not a list of floats
+             for (std::size_t k = 0; k < ids.size(); ++k)
+               out[k] = s.particles().mass[ids[k]];
              return out;
            })
       .def("set_mass",
@@ -125,11 +125,13 @@ void bind_particles(py::module_ &m, py::class_<System, std::shared_ptr<System>> 
            [](System const &s, Ids const &ids, std::string const &what) {
              check_ids(s, ids);
              auto const &p = s.particles();
-             std::vector<int> out;
              if (what != "type" && what != "cell" && what != "fix")
                throw std::invalid_argument("Particles: no integer property '" + what + "'");
-             for (int id : ids)
-               out.push_back(what == "type" ? p.type[id] : what == "cell" ? p.cell[id] : p.fix[id]);
+             Eigen::VectorXi out(ids.size()); // a numpy array, not a list of ints
+             for (std::size_t k = 0; k < ids.size(); ++k) {
+               int const id = ids[k];
+               out[k] = what == "type" ? p.type[id] : what == "cell" ? p.cell[id] : p.fix[id];
+             }
              return out;
            })
       .def("set_type",

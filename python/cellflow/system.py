@@ -47,9 +47,9 @@ class System:
     @property
     def stability_check_interval(self):
         """Steps between two checks of the explicit step's stability (see
-        :mod:`cellflow.stability`); a run also checks when it starts with
-        other masses, frictions, time step or cells than the last check saw,
-        or after positions were set by hand."""
+        :mod:`cellflow.stability`); a run also checks when it starts after
+        the set-up changed (particles set or added, masses, types, frictions,
+        cells, interactions, thermostat, time step) since the last check."""
         return self._stability_check_interval
 
     @stability_check_interval.setter
