@@ -48,9 +48,14 @@ public:
   // --- particles ---------------------------------------------------------------
   Particles const &particles() const { return m_particles; }
   /// Write access; marks the forces as out of date, and the pair and
-  /// contact lists (a type may change what interacts).
-  Particles &particles_mut() {
-    set_up_changed();
+  /// contact lists (a type may change what interacts). @p set_up: false for
+  /// a change of velocities, external forces or fixed coordinates only,
+  /// which leaves set_up_version() as it is.
+  Particles &particles_mut(bool set_up = true) {
+    if (set_up)
+      set_up_changed();
+    else
+      m_forces_valid = false;
     m_nonbonded.invalidate_pairs();
     m_contacts.invalidate();
     m_domain.forget();
@@ -106,11 +111,12 @@ public:
   /// step uses them as an uninterrupted run would).
   void restore(long long steps, double time, std::vector<Vector3d> const &forces);
   bool forces_valid() const { return m_forces_valid; }
-  /// Counts the changes of the set-up through this class (particles, cells,
-  /// interactions, thermostat, coupling, fluid, time step); a run leaves it
-  /// as it is. The Python stability check compares it instead of the
-  /// particles' masses and types, which take a copy each (30 ms at 150,000
-  /// particles).
+  /// Counts the changes of the set-up through this class (particles added,
+  /// positions, masses, types, cells, interactions, thermostat, coupling,
+  /// fluid, time step; not velocities, external forces or fixed
+  /// coordinates); a run leaves it as it is. The Python stability check
+  /// compares it instead of the particles' masses and types, which take a
+  /// copy each (30 ms at 150,000 particles).
   std::uint64_t set_up_version() const { return m_set_up_version; }
 
   /// The per-particle conditions of the explicit friction steps (LB coupling,

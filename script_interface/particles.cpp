@@ -67,7 +67,8 @@ void def_vector_field(py::class_<System, std::shared_ptr<System>> &c, char const
     check_rows(ids, v.rows(), name);
     if (!v.allFinite())
       throw std::invalid_argument(std::string("Particles: '") + name + "' must be finite");
-    auto &p = s.particles_mut();
+    // (the stability check depends on the positions, not the velocities or forces)
+    auto &p = s.particles_mut(Field == &Particles::pos);
     for (std::size_t k = 0; k < ids.size(); ++k)
       (p.*Field)[ids[k]] = v.row(k).transpose();
   });
@@ -148,7 +149,7 @@ void bind_particles(py::module_ &m, py::class_<System, std::shared_ptr<System>> 
            [](System &s, Ids const &ids, std::vector<int> const &fix) {
              check_ids(s, ids);
              check_rows(ids, static_cast<Eigen::Index>(fix.size()), "fix");
-             auto &p = s.particles_mut();
+             auto &p = s.particles_mut(false);
              for (std::size_t k = 0; k < ids.size(); ++k)
                p.fix[ids[k]] = static_cast<std::uint8_t>(fix[k] & 7);
            })

@@ -48,8 +48,9 @@ class System:
     def stability_check_interval(self):
         """Steps between two checks of the explicit step's stability (see
         :mod:`cellflow.stability`); a run also checks when it starts after
-        the set-up changed (particles set or added, masses, types, frictions,
-        cells, interactions, thermostat, time step) since the last check."""
+        the set-up changed (particles added, positions, masses, types,
+        frictions, cells, interactions, thermostat, time step; not
+        velocities or external forces) since the last check."""
         return self._stability_check_interval
 
     @stability_check_interval.setter

@@ -97,7 +97,8 @@ def test_the_check_runs_at_the_start_and_every_interval(monkeypatch):
     # The shape changes during a run, so the check repeats every
     # stability_check_interval steps (at the start of a chunk), and when a
     # run starts with other settings (here: masses, then types) or positions
-    # set by hand; not when a run starts with nothing changed.
+    # set by hand; not when a run starts with nothing changed, or with only
+    # velocities and external forces set (a check of 100 RBCs takes 0.4 s).
     system = cellflow.System(box_l=[10.0] * 3, time_step=0.1)
     OifCell(cell_type=OifCellType(system=system, mesh=meshes.sphere(42, 1.0), kslin=1.0),
             particle_type=0, origin=[5.0] * 3)
@@ -113,6 +114,8 @@ def test_the_check_runs_at_the_start_and_every_interval(monkeypatch):
     system.integrator.run(100)
     system.part.all().pos = system.part.all().pos
     system.integrator.run(100)
+    system.part.all().v = system.part.all().v
+    system.part.all().ext_force = [0.0, 0.0, 0.0]
     system.integrator.run(100)
     system.part.all().type = 1
     system.integrator.run(100)
