@@ -116,7 +116,7 @@ public:
   /// fluid, time step; not velocities, external forces or fixed
   /// coordinates); a run leaves it as it is. The Python stability check
   /// compares it instead of the particles' masses and types, which take a
-  /// copy each (30 ms at 150,000 particles).
+  /// copy each (34 ms at 150,000 particles).
   std::uint64_t set_up_version() const { return m_set_up_version; }
 
   /// The per-particle conditions of the explicit friction steps (LB coupling,

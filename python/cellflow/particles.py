@@ -79,8 +79,6 @@ class ParticleSlice:
         def set_(self, value):
             getattr(self._core(), "set_" + name)(
                 self._ids, _rows("Particles", name, value, len(self._ids)))
-            if name == "pos":
-                self._system._stability = (None, None)  # check the new shape
         return property(get, set_, doc=doc)
 
     pos = _vec("pos", "Positions (n, 3), length units, not folded.")
@@ -190,7 +188,6 @@ class ParticleList:
         for cell in self._system.cells:
             cell.nodes = _Removed()
         self._system.cells = []
-        self._system._stability = (None, None)
 
     def by_ids(self, ids):
         """The particles with the given ids (an integer or a sequence), as a

@@ -64,9 +64,9 @@ class System:
             self._stability = (None, None)   # check again when it is back on
             return
         fluid = self._lb
-        # the core counts the changes of masses, types, cells, frictions and
-        # time step (set_up_version): no copy of the particles' arrays here,
-        # which took longer than a step of 400 RBCs
+        # the core counts the changes of the set-up (positions, masses, types,
+        # cells, frictions, ...: System::set_up_version): no copy of the
+        # particles' arrays here, which took longer than a step of 400 RBCs
         settings = (self.time_step, repr(self._thermostat.lb), repr(self._thermostat.langevin),
                     len(self.cells), core.set_up_version,
                     None if fluid is None else (id(fluid), fluid.agrid, fluid.density))
